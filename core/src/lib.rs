@@ -5,3 +5,19 @@
 //! This crate is pure numerics: no async, no network, no files (serde types only).
 
 pub mod scene;
+pub mod diagnostics;
+pub mod fields;
+pub mod format;
+pub mod grid;
+pub mod particles;
+pub mod pressure;
+pub mod reference;
+pub mod simulation;
+pub mod stepper;
+pub mod transfer;
+pub mod viscous;
+
+pub use diagnostics::{Diagnostics, Reason, RunSummary, Status, StopCause};
+pub use fields::Fields;
+pub use scene::{Scene, SceneError};
+pub use simulation::{CancelToken, Checkpoint, Monitor, NoMonitor, RunResult, SetupError, Simulation, StepError};

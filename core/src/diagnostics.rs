@@ -1,0 +1,111 @@
+//! Per-step diagnostics record (DESIGN section 4; field names are a contract) and the run outcome.
+
+use serde::{Deserialize, Serialize};
+
+/// One diagnostics record. CSV header, websocket records and result.json `last` use these names.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Diagnostics {
+    pub step: u64,
+    /// Time after the step, T.
+    pub t: f64,
+    /// Step size, T.
+    pub dt: f64,
+    /// 0.5 rho sum |u|^2 dA over the faces, M L^2/T^2 per unit depth.
+    pub kinetic_energy: f64,
+    /// max |div u_g| over fluid cells after the projection, 1/T.
+    pub div_grid_max: f64,
+    /// max |div| of the velocity field the particles are moved with (the G2P interpolant of the
+    /// grid field, sampled at 4 points per cell), 1/T: the mass-preservation measure.
+    pub div_particle_max: f64,
+    /// max |u_g^{n+1} - u_g^n| / dt, L/T^2 (window means per unit time with `average_over`).
+    pub steady_residual: f64,
+    /// dt max|u| / h.
+    pub cfl: f64,
+    /// Number of particles after particle management.
+    pub particles: u64,
+    /// Fluid cells that had no particle before reseeding.
+    pub empty_cells: u64,
+    /// Fraction of RBF stencils that fell back from the eps policy (null when no eps policy is used).
+    pub eps_fallback_fraction: Option<f64>,
+    pub ms_viscous: f64,
+    pub ms_p2g: f64,
+    pub ms_pressure: f64,
+    pub ms_g2p: f64,
+    pub ms_particles: f64,
+}
+
+impl Diagnostics {
+    /// CSV header line (no newline).
+    pub const CSV_HEADER: &'static str = "step,t,dt,kinetic_energy,div_grid_max,div_particle_max,steady_residual,cfl,particles,empty_cells,eps_fallback_fraction,ms_viscous,ms_p2g,ms_pressure,ms_g2p,ms_particles";
+
+    /// This record as one CSV line (no newline); a missing eps fraction is an empty cell.
+    pub fn csv_row(&self) -> String {
+        let eps = self.eps_fallback_fraction.map(|f| format!("{f}")).unwrap_or_default();
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            self.step,
+            self.t,
+            self.dt,
+            self.kinetic_energy,
+            self.div_grid_max,
+            self.div_particle_max,
+            self.steady_residual,
+            self.cfl,
+            self.particles,
+            self.empty_cells,
+            eps,
+            self.ms_viscous,
+            self.ms_p2g,
+            self.ms_pressure,
+            self.ms_g2p,
+            self.ms_particles
+        )
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+/// Why a run did not succeed (typed, stable snake_case codes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reason {
+    /// Non-finite or exploding values.
+    Diverged,
+    /// `stop.wall_time_s` reached.
+    DeadlineExceeded,
+    /// Cancelled by the caller.
+    Cancelled,
+    /// The scene cannot be run by this build.
+    Unsupported,
+    /// A bug (e.g. a solver panic caught by the server).
+    Internal,
+}
+
+/// Why a successful run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopCause {
+    EndTime,
+    Steady,
+    MaxSteps,
+}
+
+/// The outcome of `Simulation::run`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    pub status: Status,
+    pub reason: Option<Reason>,
+    /// Stop cause of a successful run.
+    pub stopped_by: Option<StopCause>,
+    pub message: String,
+    pub steps: u64,
+    pub t: f64,
+    pub wall_s: f64,
+}

@@ -1,0 +1,580 @@
+//! Divergence-free velocity interpolation in a cell (report section 4, recipe 6.3).
+//!
+//! * [`DivFreeCell`]: the divergence-free matrix-valued MQ interpolant (seed eq. 8, confirmed
+//!   exact by the report). Kernel `Psi = Phi / (-eps)`,
+//!   `Phi = (-Lap I + grad grad^T) sqrt(1 + eps r^2)`; on the 4-node cell (local `X, Y` in
+//!   `[-1, 1]^2`, nodes as in [`crate::interp::rbf_mq`]) with collocated `(u_k, v_k)` at the
+//!   corners, `u = P0 + eps P1 + eps^2 P2`, `v = Q0 + eps Q1 + eps^2 Q2`, one shared eps
+//!   (local units). Each `(P_k, Q_k)` is divergence free, so the field is divergence free
+//!   *inside the cell* for any eps; the normal flux is discontinuous across cell edges. The flat
+//!   limit is cubic (not bilinear); P0/Q0 reproduce the 5 linear divergence-free fields. Not
+//!   Galilean invariant for eps != 0. Coefficients: `data/divfree4_polys.txt` (exact rationals
+//!   from the report's sympy expansion, parsed once at first use).
+//! * [`mac_linear`]: the MAC baseline, `u` linear in x between its two x-faces, `v` linear in
+//!   y between its two y-faces; its divergence is the cell's discrete divergence (zero after a
+//!   projection), constant in the cell.
+//!
+//! Non-square cells: [`DivFreeCell::physical`] interpolates the local-unit components
+//! `(2u/dx, 2v/dy)`, which keeps `du/dx + dv/dy = 0` exactly for any aspect ratio.
+//! Depends on [`crate::interp::shape`] (root rule, fallbacks).
+
+use std::sync::OnceLock;
+
+use super::shape::{self, EpsChoice, EpsParams, FallbackReason};
+
+/// Source text of the coefficient table (copied from `refdata/divfree4_polys.txt`).
+const TABLE_SRC: &str = include_str!("data/divfree4_polys.txt");
+
+/// Highest monomial degree per variable in the table (P2/Q2 reach degree 7).
+const DEG: usize = 8;
+
+/// Coefficient table: `[poly][data var][px][py]`, poly = 2k + (0: u, 1: v), data var
+/// `u1..u4, v1..v4`.
+type Table = [[[[f64; DEG]; DEG]; 8]; 6];
+
+fn parse_term(t: &str) -> Result<(f64, usize, usize), String> {
+    let t = t.trim();
+    let (neg, t) = match t.strip_prefix('-') {
+        Some(r) => (true, r),
+        None => (false, t),
+    };
+    let t = t.replace("**", "^");
+    let (num, den) = match t.split_once('/') {
+        Some((a, b)) => (a.to_string(), b.parse::<f64>().map_err(|e| format!("{t}: {e}"))?),
+        None => (t.clone(), 1.0),
+    };
+    let (mut c, mut px, mut py) = (1.0, 0usize, 0usize);
+    for fac in num.split('*') {
+        let (base, pw) = match fac.split_once('^') {
+            Some((b, p)) => (b, p.parse::<usize>().map_err(|e| format!("{fac}: {e}"))?),
+            None => (fac, 1),
+        };
+        match base {
+            "X" => px += pw,
+            "Y" => py += pw,
+            n => c *= n.parse::<f64>().map_err(|e| format!("{fac}: {e}"))?,
+        }
+    }
+    if px >= DEG || py >= DEG {
+        return Err(format!("degree too high in {t}"));
+    }
+    Ok((if neg { -c } else { c } / den, px, py))
+}
+
+fn parse_table(src: &str) -> Result<Table, String> {
+    let mut tab = [[[[0.0; DEG]; DEG]; 8]; 6];
+    let mut seen = [false; 6];
+    for line in src.lines() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let (name, expr) = line.split_once(" = ").ok_or(format!("bad line {line}"))?;
+        let poly = match name {
+            "P0" => 0,
+            "Q0" => 1,
+            "P1" => 2,
+            "Q1" => 3,
+            "P2" => 4,
+            "Q2" => 5,
+            _ => return Err(format!("unknown polynomial {name}")),
+        };
+        seen[poly] = true;
+        let mut rest = expr.trim();
+        while !rest.is_empty() {
+            rest = rest.trim_start_matches(['+', ' ']);
+            let open = rest.find("*(").ok_or("missing '*('")?;
+            let var = match &rest[..open] {
+                "u1" => 0,
+                "u2" => 1,
+                "u3" => 2,
+                "u4" => 3,
+                "v1" => 4,
+                "v2" => 5,
+                "v3" => 6,
+                "v4" => 7,
+                other => return Err(format!("unknown data variable {other}")),
+            };
+            let close = rest[open..].find(')').ok_or("missing ')'")? + open;
+            let inner = rest[open + 2..close].replace(" - ", " + -");
+            for term in inner.split(" + ") {
+                let (c, px, py) = parse_term(term)?;
+                tab[poly][var][px][py] += c;
+            }
+            rest = &rest[close + 1..];
+        }
+    }
+    if seen.iter().all(|&s| s) {
+        Ok(tab)
+    } else {
+        Err("table incomplete".into())
+    }
+}
+
+fn table() -> &'static Table {
+    static TABLE: OnceLock<Table> = OnceLock::new();
+    TABLE.get_or_init(|| match parse_table(TABLE_SRC) {
+        Ok(t) => t,
+        // The table is compiled in and its parse is unit-tested; this cannot happen at run time.
+        Err(e) => panic!("embedded divfree4_polys.txt does not parse: {e}"),
+    })
+}
+
+/// Velocity and its gradient at one point. Units: those of the input velocities, and
+/// velocity per length unit of the constructor (local for [`DivFreeCell::new`], physical for
+/// [`DivFreeCell::physical`] and [`mac_linear`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct VelocitySample {
+    /// x component.
+    pub u: f64,
+    /// y component.
+    pub v: f64,
+    /// `du/dx`.
+    pub du_dx: f64,
+    /// `du/dy`.
+    pub du_dy: f64,
+    /// `dv/dx`.
+    pub dv_dx: f64,
+    /// `dv/dy`.
+    pub dv_dy: f64,
+}
+
+impl VelocitySample {
+    /// Analytic divergence `du/dx + dv/dy`.
+    #[inline]
+    pub fn div(&self) -> f64 {
+        self.du_dx + self.dv_dy
+    }
+}
+
+/// The divergence-free MQ interpolant of one cell, coefficients combined once per cell.
+#[derive(Clone, Debug)]
+pub struct DivFreeCell {
+    /// `[k][0: u, 1: v][px][py]` polynomial coefficients of P_k / Q_k for this cell's data.
+    c: [[[[f64; DEG]; DEG]; 2]; 3],
+    /// Half-widths `(dx/2, dy/2)` (1 for local units).
+    half: [f64; 2],
+}
+
+impl DivFreeCell {
+    /// Cell with corner velocities `u`, `v` (node order of `rbf_mq`), local units: samples
+    /// have derivatives d/dX, d/dY.
+    pub fn new(u: [f64; 4], v: [f64; 4]) -> Self {
+        Self::with_half_widths(u, v, [1.0, 1.0])
+    }
+
+    /// Cell of physical size `dx x dy`: interpolates `(2u/dx, 2v/dy)` in local coordinates so
+    /// the physical divergence vanishes for any aspect ratio; samples are physical.
+    pub fn physical(u: [f64; 4], v: [f64; 4], dx: f64, dy: f64) -> Self {
+        Self::with_half_widths(u, v, [0.5 * dx, 0.5 * dy])
+    }
+
+    fn with_half_widths(u: [f64; 4], v: [f64; 4], half: [f64; 2]) -> Self {
+        let tab = table();
+        let mut data = [0.0; 8];
+        for k in 0..4 {
+            data[k] = u[k] / half[0];
+            data[k + 4] = v[k] / half[1];
+        }
+        let mut c = [[[[0.0; DEG]; DEG]; 2]; 3];
+        for (k, ck) in c.iter_mut().enumerate() {
+            for (comp, cc) in ck.iter_mut().enumerate() {
+                for (d, &val) in data.iter().enumerate() {
+                    if val == 0.0 {
+                        continue;
+                    }
+                    let t = &tab[2 * k + comp][d];
+                    for px in 0..DEG {
+                        for py in 0..DEG {
+                            cc[px][py] += val * t[px][py];
+                        }
+                    }
+                }
+            }
+        }
+        Self { c, half }
+    }
+
+    /// Series values at local `(x, y)`: `([P0, P1, P2], [Q0, Q1, Q2])` in local velocity
+    /// units (`2u/dx`, `2v/dy` for [`DivFreeCell::physical`]).
+    pub fn series_at(&self, x: f64, y: f64) -> ([f64; 3], [f64; 3]) {
+        let (xp, yp) = (powers(x), powers(y));
+        let mut out = ([0.0; 3], [0.0; 3]);
+        for k in 0..3 {
+            out.0[k] = poly(&self.c[k][0], &xp, &yp);
+            out.1[k] = poly(&self.c[k][1], &xp, &yp);
+        }
+        out
+    }
+
+    /// Velocity and gradient at local `(x, y)` for the shared eps (local units).
+    ///
+    /// The divergence of the result is zero up to rounding for every eps (no validity limit is
+    /// applied here; use [`predict_eps`] or validate a fixed eps with [`shape::validate_fixed`]).
+    pub fn eval(&self, x: f64, y: f64, eps: f64) -> VelocitySample {
+        let (xp, yp) = (powers(x), powers(y));
+        let (dxp, dyp) = (dpowers(x), dpowers(y));
+        let mut acc = [[0.0; 3]; 2]; // [comp][value, d/dX, d/dY]
+        let mut w = 1.0;
+        for k in 0..3 {
+            for (comp, a) in acc.iter_mut().enumerate() {
+                let cc = &self.c[k][comp];
+                a[0] += w * poly(cc, &xp, &yp);
+                a[1] += w * poly(cc, &dxp, &yp);
+                a[2] += w * poly(cc, &xp, &dyp);
+            }
+            w *= eps;
+        }
+        let [hx, hy] = self.half;
+        VelocitySample {
+            u: hx * acc[0][0],
+            v: hy * acc[1][0],
+            du_dx: acc[0][1],
+            du_dy: hx / hy * acc[0][2],
+            dv_dx: hy / hx * acc[1][1],
+            dv_dy: acc[1][2],
+        }
+    }
+}
+
+#[inline]
+fn powers(x: f64) -> [f64; DEG] {
+    let mut p = [1.0; DEG];
+    for k in 1..DEG {
+        p[k] = p[k - 1] * x;
+    }
+    p
+}
+
+#[inline]
+fn dpowers(x: f64) -> [f64; DEG] {
+    let p = powers(x);
+    let mut d = [0.0; DEG];
+    for k in 1..DEG {
+        d[k] = k as f64 * p[k - 1];
+    }
+    d
+}
+
+#[inline]
+fn poly(c: &[[f64; DEG]; DEG], xp: &[f64; DEG], yp: &[f64; DEG]) -> f64 {
+    let mut s = 0.0;
+    for px in 0..DEG {
+        let row: f64 = c[px].iter().zip(yp).map(|(a, b)| a * b).sum();
+        s += xp[px] * row;
+    }
+    s
+}
+
+/// One shared eps for u and v (recipe 6.3): the smaller-magnitude real root of the u-ring and
+/// v-ring quadratics `P0(0) + eps P1(0) + eps^2 P2(0) = u_t` (and Q for v) at the ring
+/// centre, times `params.ring_to_inner`, then [`shape::limit`]. Ring values in node order;
+/// `u_t`, `v_t` at the test node (ring centre). Fallback when neither has a real root.
+pub fn predict_eps(
+    ring_u: [f64; 4],
+    ring_v: [f64; 4],
+    u_t: f64,
+    v_t: f64,
+    params: &EpsParams,
+) -> EpsChoice {
+    let all = ring_u.iter().chain(&ring_v).chain([&u_t, &v_t]);
+    if all.into_iter().any(|x| !x.is_finite()) {
+        return EpsChoice::Fallback(FallbackReason::NonFinite);
+    }
+    let (p, q) = DivFreeCell::new(ring_u, ring_v).series_at(0.0, 0.0);
+    let ru = shape::smaller_root(p[0] - u_t, p[1], p[2]);
+    let rv = shape::smaller_root(q[0] - v_t, q[1], q[2]);
+    let root = match (ru, rv) {
+        (Ok(a), Ok(b)) => Ok(if a.abs() <= b.abs() { a } else { b }),
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+        (Err(e), Err(_)) => Err(e),
+    };
+    match root {
+        Ok(e) => shape::limit(e * params.ring_to_inner, params),
+        Err(r) => EpsChoice::Fallback(r),
+    }
+}
+
+/// Face velocities of one MAC cell (velocity units).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct MacFaces {
+    /// u on the west face (X = -1).
+    pub u_w: f64,
+    /// u on the east face (X = +1).
+    pub u_e: f64,
+    /// v on the south face (Y = -1).
+    pub v_s: f64,
+    /// v on the north face (Y = +1).
+    pub v_n: f64,
+}
+
+/// MAC baseline: `u = u_w (1 - X)/2 + u_e (1 + X)/2`, `v = v_s (1 - Y)/2 + v_n (1 + Y)/2`
+/// at local `(xi, eta)` of a `dx x dy` cell with face velocities west/east (u) and
+/// south/north (v). Physical derivatives; `div = (u_e - u_w)/dx + (v_n - v_s)/dy`.
+pub fn mac_linear(faces: MacFaces, xi: f64, eta: f64, dx: f64, dy: f64) -> VelocitySample {
+    let MacFaces { u_w, u_e, v_s, v_n } = faces;
+    VelocitySample {
+        u: 0.5 * (u_w * (1.0 - xi) + u_e * (1.0 + xi)),
+        v: 0.5 * (v_s * (1.0 - eta) + v_n * (1.0 + eta)),
+        du_dx: (u_e - u_w) / dx,
+        du_dy: 0.0,
+        dv_dx: 0.0,
+        dv_dy: (v_n - v_s) / dy,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dense::dd::{self, Dd};
+    use super::*;
+
+    const NODES: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn table_parses_and_is_divergence_free_term_by_term() {
+        let tab = parse_table(TABLE_SRC).expect("parse");
+        let nonzero = tab.iter().flatten().flatten().flatten().filter(|c| **c != 0.0).count();
+        assert!(nonzero > 400, "{nonzero}");
+        // d/dX P_k + d/dY Q_k = 0, coefficient by coefficient, for every data variable
+        for k in 0..3 {
+            for d in 0..8 {
+                let (p, q) = (&tab[2 * k][d], &tab[2 * k + 1][d]);
+                for a in 0..DEG - 1 {
+                    for b in 0..DEG - 1 {
+                        let c = (a + 1) as f64 * p[a + 1][b] + (b + 1) as f64 * q[a][b + 1];
+                        assert!(c.abs() < 1e-14, "k{k} d{d} X^{a}Y^{b}: {c}");
+                    }
+                }
+            }
+        }
+        assert!(parse_term("-3*X*Y**2/16") == Ok((-3.0 / 16.0, 1, 2)));
+        assert!(parse_table("P0 = w1*(X)").is_err());
+    }
+
+    #[test]
+    fn nodal_interpolation_and_centre_values() {
+        let u = [0.3, -1.2, 0.7, 2.0];
+        let v = [-0.4, 0.9, 0.25, -1.1];
+        let cell = DivFreeCell::new(u, v);
+        for (k, n) in NODES.iter().enumerate() {
+            let (p, q) = cell.series_at(n[0], n[1]);
+            assert!((p[0] - u[k]).abs() < 1e-14 && (q[0] - v[k]).abs() < 1e-14);
+            for m in 1..3 {
+                assert!(p[m].abs() < 1e-13 && q[m].abs() < 1e-13, "P{m} at node {k}");
+            }
+        }
+        // report section 4: centre values used by the ring equation
+        let su: f64 = u.iter().sum();
+        let sv: f64 = v.iter().sum();
+        let dv = v[0] - v[1] + v[2] - v[3];
+        let du = u[0] - u[1] + u[2] - u[3];
+        let (p, q) = cell.series_at(0.0, 0.0);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-13;
+        assert!(close(p[0], su / 4.0 + 7.0 * dv / 32.0));
+        assert!(close(p[1], 9.0 * su / 32.0 + 27.0 * dv / 64.0));
+        assert!(close(p[2], -147.0 * su / 64.0 - 201.0 * dv / 128.0));
+        assert!(close(q[0], sv / 4.0 + 7.0 * du / 32.0));
+        assert!(close(q[1], 9.0 * sv / 32.0 + 27.0 * du / 64.0));
+        assert!(close(q[2], -147.0 * sv / 64.0 - 201.0 * du / 128.0));
+    }
+
+    /// Independent check of the table: the full 8x8 system with the normalised kernel
+    /// `Psi = [[1 + eps x^2, eps xy], [eps xy, 1 + eps y^2]] / q^3` solved in double-double at
+    /// eps = k 2^-13, k = +-1..+-4, and the degree-7 fit's first three coefficients.
+    #[test]
+    fn table_matches_double_double_solve() {
+        let psi = |d: [f64; 2], eps: Dd| -> [Dd; 4] {
+            let (x, y) = (Dd::new(d[0]), Dd::new(d[1]));
+            let one = Dd::new(1.0);
+            let q = (one + eps * (x * x + y * y)).sqrt();
+            let q3 = q * q * q;
+            [
+                (one + eps * x * x) / q3,
+                eps * x * y / q3,
+                eps * x * y / q3,
+                (one + eps * y * y) / q3,
+            ]
+        };
+        let u = [0.3, -1.2, 0.7, 2.0];
+        let v = [-0.4, 0.9, 0.25, -1.1];
+        let x = [0.37, -0.61];
+        let h = (2.0f64).powi(-13);
+        let ks = [-4.0, -3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0];
+        let mut su = Vec::new();
+        let mut sv = Vec::new();
+        for &k in &ks {
+            let eps = Dd::new(k * h);
+            let mut a = vec![Dd::new(0.0); 64];
+            for i in 0..4 {
+                for j in 0..4 {
+                    let d = [NODES[i][0] - NODES[j][0], NODES[i][1] - NODES[j][1]];
+                    let m = psi(d, eps);
+                    a[i * 8 + j] = m[0];
+                    a[i * 8 + 4 + j] = m[1];
+                    a[(i + 4) * 8 + j] = m[2];
+                    a[(i + 4) * 8 + 4 + j] = m[3];
+                }
+            }
+            let rhs: Vec<Dd> = u.iter().chain(&v).map(|&z| Dd::new(z)).collect();
+            let c = dd::solve(a, rhs, 8);
+            let (mut uu, mut vv) = (Dd::new(0.0), Dd::new(0.0));
+            for j in 0..4 {
+                let m = psi([x[0] - NODES[j][0], x[1] - NODES[j][1]], eps);
+                uu = uu + m[0] * c[j] + m[1] * c[j + 4];
+                vv = vv + m[2] * c[j] + m[3] * c[j + 4];
+            }
+            su.push(uu);
+            sv.push(vv);
+        }
+        let fit = |vals: Vec<Dd>| -> [f64; 3] {
+            let mut vand = Vec::new();
+            for &k in &ks {
+                let mut p = Dd::new(1.0);
+                for _ in 0..8 {
+                    vand.push(p);
+                    p = p * Dd::new(k);
+                }
+            }
+            let a = dd::solve(vand, vals, 8);
+            [a[0].to_f64(), a[1].to_f64() / h, a[2].to_f64() / (h * h)]
+        };
+        let (fu, fv) = (fit(su), fit(sv));
+        let (p, q) = DivFreeCell::new(u, v).series_at(x[0], x[1]);
+        for k in 0..3 {
+            assert!((fu[k] - p[k]).abs() < 1e-9 * (1.0 + p[k].abs()), "P{k} {} {}", fu[k], p[k]);
+            assert!((fv[k] - q[k]).abs() < 1e-9 * (1.0 + q[k].abs()), "Q{k} {} {}", fv[k], q[k]);
+        }
+    }
+
+    /// 1e4 random points, data and eps: |div| / |grad u|_F < 1e-12.
+    #[test]
+    fn analytic_divergence_vanishes() {
+        let mut rng = Rng(42);
+        let mut worst: f64 = 0.0;
+        for it in 0..10_000 {
+            let u = [0; 4].map(|_| 2.0 * rng.next() - 1.0);
+            let v = [0; 4].map(|_| 2.0 * rng.next() - 1.0);
+            let (x, y) = (2.0 * rng.next() - 1.0, 2.0 * rng.next() - 1.0);
+            let eps = 0.02 * rng.next() - 0.01;
+            let s = if it % 2 == 0 {
+                DivFreeCell::new(u, v).eval(x, y, eps)
+            } else {
+                DivFreeCell::physical(u, v, 0.1, 0.037).eval(x, y, eps)
+            };
+            let g = (s.du_dx.powi(2) + s.du_dy.powi(2) + s.dv_dx.powi(2) + s.dv_dy.powi(2)).sqrt();
+            worst = worst.max(s.div().abs() / g);
+        }
+        assert!(worst < 1e-12, "{worst}");
+    }
+
+    #[test]
+    fn reproduces_linear_divergence_free_fields_in_flat_limit() {
+        let fields: [&dyn Fn(f64, f64) -> (f64, f64); 6] = [
+            &|_, _| (1.0, 0.0),
+            &|_, _| (0.0, 1.0),
+            &|x, y| (x, -y),
+            &|_, y| (y, 0.0),
+            &|x, _| (0.0, x),
+            // psi = x^3 y - x y^3: u = psi_y, v = -psi_x
+            &|x, y| (x.powi(3) - 3.0 * x * y * y, -(3.0 * x * x * y - y.powi(3))),
+        ];
+        for f in fields {
+            let u = NODES.map(|n| f(n[0], n[1]).0);
+            let v = NODES.map(|n| f(n[0], n[1]).1);
+            let cell = DivFreeCell::new(u, v);
+            for (x, y) in [(0.25, -0.75), (0.6, 0.1), (-0.3, 0.9)] {
+                let s = cell.eval(x, y, 0.0);
+                let (ue, ve) = f(x, y);
+                assert!((s.u - ue).abs() < 1e-14 && (s.v - ve).abs() < 1e-14);
+            }
+        }
+        // tiny eps: finite, equal to the flat limit
+        let cell = DivFreeCell::new([1.0, 2.0, 3.0, 4.0], [0.5, 0.0, -1.0, 2.0]);
+        let s0 = cell.eval(0.3, 0.2, 0.0);
+        for eps in [1e-14, -1e-14] {
+            let s = cell.eval(0.3, 0.2, eps);
+            assert!(s.u.is_finite() && (s.u - s0.u).abs() < 1e-13);
+        }
+    }
+
+    /// Report section 4 table: Taylor-Green, flat limit, L2 of the u component over 16
+    /// points per cell: 3.038e-3 (n = 9), 6.604e-4 (n = 17).
+    #[test]
+    fn taylor_green_flat_limit_matches_report() {
+        use std::f64::consts::PI;
+        let tg = |x: f64, y: f64| {
+            (
+                (PI * x).sin() * (PI * y).cos(),
+                -(PI * x).cos() * (PI * y).sin(),
+            )
+        };
+        for (n, expect, bil_expect) in [(9usize, 3.038e-3, 1.91e-2), (17, 6.604e-4, 4.82e-3)] {
+            let h = 1.0 / (n as f64 - 1.0);
+            let (mut e2, mut b2, mut cnt) = (0.0, 0.0, 0.0);
+            for j in 0..n - 1 {
+                for i in 0..n - 1 {
+                    let corner = |k: usize| {
+                        let (a, b) = ([0, 1, 1, 0][k], [0, 0, 1, 1][k]);
+                        tg((i + a) as f64 * h, (j + b) as f64 * h)
+                    };
+                    let u = [0, 1, 2, 3].map(|k| corner(k).0);
+                    let v = [0, 1, 2, 3].map(|k| corner(k).1);
+                    let cell = DivFreeCell::physical(u, v, h, h);
+                    for ey in [-0.75, -0.25, 0.25, 0.75] {
+                        for ex in [-0.75, -0.25, 0.25, 0.75] {
+                            let (x, y) = ((i as f64 + 0.5 * (ex + 1.0)) * h, (j as f64 + 0.5 * (ey + 1.0)) * h);
+                            let s = cell.eval(ex, ey, 0.0);
+                            let (ue, _) = tg(x, y);
+                            e2 += (s.u - ue).powi(2);
+                            b2 += (super::super::rbf_mq::bilinear(u, ex, ey) - ue).powi(2);
+                            cnt += 1.0;
+                        }
+                    }
+                }
+            }
+            let (l2, bl2) = ((e2 / cnt).sqrt(), (b2 / cnt).sqrt());
+            assert!((l2 / expect - 1.0).abs() < 2e-3, "n={n}: {l2}");
+            assert!((bl2 / bil_expect - 1.0).abs() < 5e-3, "n={n}: {bl2}");
+        }
+    }
+
+    #[test]
+    fn shared_eps_prediction() {
+        let p = EpsParams::default();
+        // uniform flow: the interpolant is not Galilean invariant, but the ring quadratic for
+        // exactly uniform data has c0 = P0(0) - u_t = 0 -> eps = 0
+        let e = predict_eps([1.0; 4], [0.5; 4], 1.0, 0.5, &p);
+        assert_eq!(e, EpsChoice::Predicted(0.0));
+        let e = predict_eps([1.0, f64::NAN, 1.0, 1.0], [0.0; 4], 1.0, 0.0, &p);
+        assert_eq!(e, EpsChoice::Fallback(FallbackReason::NonFinite));
+        let e = predict_eps([0.1, -0.2, 0.05, 0.3], [0.0, 0.1, -0.1, 0.2], 0.04, -0.01, &p);
+        assert!(e.eps().is_finite());
+    }
+
+    #[test]
+    fn mac_linear_divergence() {
+        // discrete divergence zero -> interpolated divergence zero everywhere in the cell
+        let (dx, dy) = (0.1, 0.05);
+        let (u_w, u_e, v_s) = (0.3, 0.8, -0.2);
+        let v_n = v_s - (u_e - u_w) / dx * dy;
+        let mut rng = Rng(7);
+        for _ in 0..1000 {
+            let (x, y) = (2.0 * rng.next() - 1.0, 2.0 * rng.next() - 1.0);
+            let s = mac_linear(MacFaces { u_w, u_e, v_s, v_n }, x, y, dx, dy);
+            assert!(s.div().abs() < 1e-13, "{}", s.div());
+        }
+        let s = mac_linear(MacFaces { u_w, u_e, v_s, v_n: 1.0 }, -1.0, 1.0, dx, dy);
+        assert_eq!((s.u, s.v), (u_w, 1.0));
+        assert!((s.div() - ((u_e - u_w) / dx + (1.0 - v_s) / dy)).abs() < 1e-12);
+    }
+}

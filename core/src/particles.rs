@@ -1,0 +1,155 @@
+//! Particles as a structure of arrays, kept sorted by cell (a cell list).
+//!
+//! After [`Particles::sort_by_cell`], the particles of cell `c` are the index range
+//! `cell_start[c]..cell_start[c + 1]`: neighbour searches visit a few cells, and the memory
+//! order follows the grid (cache-friendly, deterministic for a fixed seed).
+//!
+//! Owns: storage, seeding, the cell list. Must not depend on the solver.
+
+use crate::grid::MacGrid;
+use serde::{Deserialize, Serialize};
+
+/// Particle positions (L) and velocities (L/T).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    /// Cell-list offsets (len = cells + 1), valid after `sort_by_cell`.
+    #[serde(skip)]
+    pub cell_start: Vec<usize>,
+    #[serde(skip)]
+    scratch: Vec<f64>,
+    #[serde(skip)]
+    cell_of: Vec<usize>,
+    #[serde(skip)]
+    perm: Vec<usize>,
+}
+
+/// SplitMix64: a small, fast, reproducible generator for jitter and reseeding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    pub fn push(&mut self, x: f64, y: f64, u: f64, v: f64) {
+        self.x.push(x);
+        self.y.push(y);
+        self.u.push(u);
+        self.v.push(v);
+    }
+
+    /// Seed a k x k lattice in every fluid cell (inside `region` when given), each point
+    /// displaced by up to `jitter * l0 / 2` in each direction, with velocity `vel`.
+    pub fn seed_lattice(
+        grid: &MacGrid,
+        k: usize,
+        jitter: f64,
+        region: Option<[f64; 4]>,
+        vel: [f64; 2],
+        rng: &mut SplitMix64,
+    ) -> Particles {
+        let mut p = Particles::default();
+        let (lx, ly) = (grid.dx / k as f64, grid.dy / k as f64);
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                if grid.solid[j * grid.nx + i] {
+                    continue;
+                }
+                for b in 0..k {
+                    for a in 0..k {
+                        let mut x = i as f64 * grid.dx + (a as f64 + 0.5) * lx;
+                        let mut y = j as f64 * grid.dy + (b as f64 + 0.5) * ly;
+                        if jitter > 0.0 {
+                            x += (rng.next_f64() - 0.5) * jitter * lx;
+                            y += (rng.next_f64() - 0.5) * jitter * ly;
+                        }
+                        if let Some(r) = region {
+                            if !(x >= r[0] && x <= r[2] && y >= r[1] && y <= r[3]) {
+                                continue;
+                            }
+                        }
+                        p.push(x, y, vel[0], vel[1]);
+                    }
+                }
+            }
+        }
+        p
+    }
+
+    /// Reorder the particles by cell (stable counting sort) and rebuild `cell_start`.
+    pub fn sort_by_cell(&mut self, grid: &MacGrid) {
+        let n = self.len();
+        let nc = grid.n_cells();
+        self.cell_of.clear();
+        self.cell_of
+            .extend((0..n).map(|p| grid.cell_of(self.x[p], self.y[p])));
+        self.cell_start.clear();
+        self.cell_start.resize(nc + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..nc {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        let mut next = self.cell_start[..nc].to_vec();
+        self.perm.clear();
+        self.perm.resize(n, 0);
+        for (p, &c) in self.cell_of.iter().enumerate() {
+            self.perm[next[c]] = p;
+            next[c] += 1;
+        }
+        for arr in [&mut self.x, &mut self.y, &mut self.u, &mut self.v] {
+            self.scratch.clear();
+            self.scratch.extend(self.perm.iter().map(|&p| arr[p]));
+            std::mem::swap(arr, &mut self.scratch);
+        }
+    }
+
+    /// Particle index range of cell `c` (after `sort_by_cell`).
+    #[inline]
+    pub fn in_cell(&self, c: usize) -> std::ops::Range<usize> {
+        self.cell_start[c]..self.cell_start[c + 1]
+    }
+
+    /// Keep only the particles for which `keep` is true (order preserved; cell list invalidated).
+    pub fn retain(&mut self, keep: &[bool]) {
+        let mut w = 0;
+        for r in 0..self.len() {
+            if keep[r] {
+                self.x[w] = self.x[r];
+                self.y[w] = self.y[r];
+                self.u[w] = self.u[r];
+                self.v[w] = self.v[r];
+                w += 1;
+            }
+        }
+        self.x.truncate(w);
+        self.y.truncate(w);
+        self.u.truncate(w);
+        self.v.truncate(w);
+    }
+}

@@ -1,0 +1,452 @@
+//! One MLEMP step (DESIGN section 2), phases in order:
+//!
+//! 1. viscous step on the particles (`mps` only);
+//! 2. P2G: particle velocities -> MAC faces (`kernel`);
+//! 3. viscous step on the grid (`grid`, default) and the body force;
+//! 4. pressure projection (factorised once);
+//! 5. G2P with the FLIP/PIC blend `u_p = flip (u_p + I(du)) + (1 - flip) I(u_g)`;
+//! 6. advection `x += dt u_p` with the wall-hit rule (clamp, drop the wall-normal velocity);
+//! 7. particle management: at most 2 k^2 per cell (extras removed), empty cells reseeded with
+//!    the grid velocity; then the cell list is rebuilt.
+//!
+//! Workspaces are allocated once (in [`Workspace::new`]) and reused.
+
+use crate::diagnostics::{Diagnostics, Reason};
+use crate::grid::{Ghost, MacGrid};
+use crate::scene::{G2pScheme, P2gScheme, ViscousScheme};
+use crate::simulation::{Simulation, StepError};
+use crate::transfer::g2p_bilinear::{self, FacePair};
+use crate::transfer::p2g_kernel;
+use crate::viscous;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Reused per-step buffers.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// Field after P2G (u_g before the viscous/pressure update).
+    u_p2g: Vec<f64>,
+    v_p2g: Vec<f64>,
+    /// Predicted (then corrected) field.
+    u_new: Vec<f64>,
+    v_new: Vec<f64>,
+    /// Increment u_new - u_p2g.
+    du: Vec<f64>,
+    dv: Vec<f64>,
+    keep: Vec<bool>,
+}
+
+impl Workspace {
+    pub fn new(grid: &MacGrid) -> Workspace {
+        Workspace {
+            u_p2g: vec![0.0; grid.n_u()],
+            v_p2g: vec![0.0; grid.n_v()],
+            u_new: vec![0.0; grid.n_u()],
+            v_new: vec![0.0; grid.n_v()],
+            du: vec![0.0; grid.n_u()],
+            dv: vec![0.0; grid.n_v()],
+            keep: Vec::new(),
+        }
+    }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+impl Simulation {
+    /// The step size for the next step: fixed, or min(cfl h / |u|max, 0.5 x viscous limit),
+    /// never past t_end.
+    pub(crate) fn next_dt(&self) -> f64 {
+        let left = self.scene.stop.t_end - self.clock.time;
+        let dt = match self.scene.time.dt {
+            Some(dt) => dt,
+            None => {
+                let umax = self.max_particle_speed().max(self.u_ref.min(self.wall_speed_max()));
+                let umax = if umax > 0.0 { umax } else { self.u_ref };
+                let cfl_dt = self.scene.time.cfl * self.grid.h() / umax;
+                cfl_dt.min(0.5 * self.viscous_limit())
+            }
+        };
+        dt.min(left)
+    }
+
+    /// Largest stable explicit viscous step for the scheme in use, T.
+    pub(crate) fn viscous_limit(&self) -> f64 {
+        let nu = self.scene.nu();
+        match self.scene.schemes.viscous {
+            ViscousScheme::Grid => viscous::grid::stable_dt(&self.grid, nu),
+            ViscousScheme::Mps => viscous::grid::stable_dt(&self.grid, nu),
+        }
+    }
+
+    fn wall_speed_max(&self) -> f64 {
+        use crate::scene::Side;
+        Side::ALL
+            .iter()
+            .map(|&s| self.grid.wall_speed(s).abs())
+            .fold(0.0, f64::max)
+    }
+
+    fn max_particle_speed(&self) -> f64 {
+        self.parts
+            .u
+            .par_iter()
+            .zip(self.parts.v.par_iter())
+            .map(|(u, v)| u * u + v * v)
+            .reduce(|| 0.0, f64::max)
+            .sqrt()
+    }
+
+    /// max |div| of the bilinear G2P interpolant of the grid field, sampled at the four points
+    /// (+-1/4, +-1/4) of every fluid cell, 1/T.
+    pub fn particle_divergence(&self) -> f64 {
+        let g = &self.grid;
+        let (dx, dy) = (g.dx, g.dy);
+        let (hx, hy) = (1e-3 * dx, 1e-3 * dy);
+        (0..g.ny)
+            .into_par_iter()
+            .map(|j| {
+                let mut m: f64 = 0.0;
+                for i in 0..g.nx {
+                    if g.solid[j * g.nx + i] {
+                        continue;
+                    }
+                    for (a, b) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                        let x = (i as f64 + a) * dx;
+                        let y = (j as f64 + b) * dy;
+                        let dudx = (g.sample_u(&self.u, x + hx, y, Ghost::Mirror)
+                            - g.sample_u(&self.u, x - hx, y, Ghost::Mirror))
+                            / (2.0 * hx);
+                        let dvdy = (g.sample_v(&self.v, x, y + hy, Ghost::Mirror)
+                            - g.sample_v(&self.v, x, y - hy, Ghost::Mirror))
+                            / (2.0 * hy);
+                        m = m.max((dudx + dvdy).abs());
+                    }
+                }
+                m
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
+    /// One step; `full` also computes the particle-divergence diagnostic.
+    pub(crate) fn step_inner(&mut self, full: bool) -> Result<Diagnostics, StepError> {
+        let dt = self.next_dt();
+        let schemes = self.scene.schemes;
+        let nu = self.scene.nu();
+        let rho = self.scene.fluid.density;
+        let force = self.scene.body_force;
+        let step_no = self.clock.iteration + 1;
+
+        // 1. viscous on particles (mps)
+        let t0 = Instant::now();
+        let mut ms_viscous = 0.0;
+        if schemes.viscous == ViscousScheme::Mps {
+            return Err(StepError {
+                step: step_no,
+                reason: Reason::Unsupported,
+                message: "viscous scheme `mps` is not available in this build".into(),
+            });
+        }
+        ms_viscous += ms(t0);
+
+        // 2. P2G (previous field kept on empty faces)
+        let t0 = Instant::now();
+        self.ws.u_p2g.copy_from_slice(&self.u);
+        self.ws.v_p2g.copy_from_slice(&self.v);
+        match schemes.p2g {
+            P2gScheme::Kernel => {
+                p2g_kernel::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g);
+            }
+            P2gScheme::RbfMq => {
+                return Err(StepError {
+                    step: step_no,
+                    reason: Reason::Unsupported,
+                    message: "p2g scheme `rbf_mq` is not available in this build".into(),
+                });
+            }
+        }
+        let ms_p2g = ms(t0);
+
+        // 3. viscous on the grid + body force
+        let t0 = Instant::now();
+        match schemes.viscous {
+            ViscousScheme::Grid => viscous::grid::step(
+                &self.grid,
+                &self.ws.u_p2g,
+                &self.ws.v_p2g,
+                &mut self.ws.u_new,
+                &mut self.ws.v_new,
+                nu,
+                force,
+                dt,
+            ),
+            ViscousScheme::Mps => {
+                self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
+                self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
+            }
+        }
+        ms_viscous += ms(t0);
+
+        // 4. projection
+        let t0 = Instant::now();
+        let info = self
+            .pressure
+            .project(&self.grid, &mut self.ws.u_new, &mut self.ws.v_new, &mut self.p, dt, rho);
+        let ms_pressure = ms(t0);
+
+        // 5. G2P
+        let t0 = Instant::now();
+        for (d, (n, o)) in self.ws.du.iter_mut().zip(self.ws.u_new.iter().zip(&self.ws.u_p2g)) {
+            *d = n - o;
+        }
+        for (d, (n, o)) in self.ws.dv.iter_mut().zip(self.ws.v_new.iter().zip(&self.ws.v_p2g)) {
+            *d = n - o;
+        }
+        match schemes.g2p {
+            G2pScheme::Bilinear => g2p_bilinear::g2p(
+                &self.grid,
+                &mut self.parts,
+                FacePair { u: &self.ws.u_new, v: &self.ws.v_new },
+                FacePair { u: &self.ws.du, v: &self.ws.dv },
+                schemes.flip,
+            ),
+            other => {
+                return Err(StepError {
+                    step: step_no,
+                    reason: Reason::Unsupported,
+                    message: format!("g2p scheme `{other:?}` is not available in this build"),
+                });
+            }
+        }
+        let ms_g2p = ms(t0);
+
+        // steady residual and swap in the new field
+        let steady_residual = self
+            .ws
+            .u_new
+            .iter()
+            .zip(&self.u)
+            .chain(self.ws.v_new.iter().zip(&self.v))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / dt;
+        std::mem::swap(&mut self.u, &mut self.ws.u_new);
+        std::mem::swap(&mut self.v, &mut self.ws.v_new);
+
+        // 6.-7. advection and particle management
+        let t0 = Instant::now();
+        self.advect(dt);
+        let empty_cells = self.manage_particles();
+        let ms_particles = ms(t0);
+
+        self.clock.time += dt;
+        self.clock.iteration = step_no;
+        self.clock.last_dt = dt;
+        self.update_average(dt);
+
+        let ke = 0.5
+            * rho
+            * self.grid.dx
+            * self.grid.dy
+            * (self.u.iter().map(|x| x * x).sum::<f64>() + self.v.iter().map(|x| x * x).sum::<f64>());
+        let umax = self.max_particle_speed();
+        let grid_umax = self.u.iter().chain(&self.v).fold(0.0f64, |m, x| m.max(x.abs()));
+        let cfl = dt * umax.max(grid_umax) / self.grid.h();
+        let residual = match &self.averager {
+            Some(a) => a.residual.unwrap_or(f64::NAN),
+            None => steady_residual,
+        };
+        let d = Diagnostics {
+            step: step_no,
+            t: self.clock.time,
+            dt,
+            kinetic_energy: ke,
+            div_grid_max: info.div_after,
+            div_particle_max: if full { self.particle_divergence() } else { f64::NAN },
+            steady_residual: residual,
+            cfl,
+            particles: self.parts.len() as u64,
+            empty_cells: empty_cells as u64,
+            eps_fallback_fraction: None,
+            ms_viscous,
+            ms_p2g,
+            ms_pressure,
+            ms_g2p,
+            ms_particles,
+        };
+        self.check_blowup(&d, umax.max(grid_umax))?;
+        if full {
+            self.last = Some(d);
+        } else if let Some(last) = self.last.as_mut() {
+            // keep the last full record's particle divergence, refresh the rest
+            let keep = last.div_particle_max;
+            *last = d;
+            last.div_particle_max = keep;
+        } else {
+            self.last = Some(d);
+        }
+        Ok(d)
+    }
+
+    /// Fail the step as `diverged` when values are non-finite or exploding, naming the likely cause.
+    fn check_blowup(&self, d: &Diagnostics, umax: f64) -> Result<(), StepError> {
+        let finite = d.kinetic_energy.is_finite()
+            && umax.is_finite()
+            && self.p.iter().zip(&self.grid.solid).all(|(p, &s)| s || p.is_finite());
+        let exploding = umax > 100.0 * self.u_ref;
+        if finite && !exploding {
+            return Ok(());
+        }
+        let visc = self.viscous_limit();
+        let cause = if d.dt > visc {
+            format!("dt = {:.3e} exceeds the explicit viscous limit {:.3e}", d.dt, visc)
+        } else if d.cfl > 1.0 {
+            format!("CFL = {:.2} > 1", d.cfl)
+        } else {
+            format!(
+                "velocity grew to {umax:.3e} (> 100 x the scene's velocity scale {:.3e}) at CFL {:.2}; \
+                 likely particle noise or clustering",
+                self.u_ref, d.cfl
+            )
+        };
+        Err(StepError {
+            step: d.step,
+            reason: Reason::Diverged,
+            message: format!(
+                "diverged at t = {:.4}: {}{cause}",
+                d.t,
+                if finite { "" } else { "non-finite values; " }
+            ),
+        })
+    }
+
+    /// x += dt u_p; a particle that would cross a wall is clamped just inside and loses its
+    /// wall-normal velocity; periodic sides wrap.
+    fn advect(&mut self, dt: f64) {
+        let g = &self.grid;
+        let (w, h) = (g.width, g.height);
+        let (mx, my) = (1e-6 * g.dx, 1e-6 * g.dy);
+        let (px, py) = (g.periodic_x(), g.periodic_y());
+        let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
+        (x.par_iter_mut(), y.par_iter_mut(), u.par_iter_mut(), v.par_iter_mut())
+            .into_par_iter()
+            .with_min_len(1024)
+            .for_each(|(x, y, u, v)| {
+                let mut nx = *x + dt * *u;
+                let mut ny = *y + dt * *v;
+                if px {
+                    nx = nx.rem_euclid(w);
+                } else if nx < mx || nx > w - mx {
+                    nx = nx.clamp(mx, w - mx);
+                    *u = 0.0;
+                }
+                if py {
+                    ny = ny.rem_euclid(h);
+                } else if ny < my || ny > h - my {
+                    ny = ny.clamp(my, h - my);
+                    *v = 0.0;
+                }
+                *x = nx;
+                *y = ny;
+            });
+    }
+
+    /// Per-cell cap 2 k^2 (the extras, last in cell order, are removed) and one particle with the
+    /// grid velocity at the centre of every empty fluid cell; rebuilds the cell list. Returns the
+    /// number of empty fluid cells found.
+    fn manage_particles(&mut self) -> usize {
+        let g = &self.grid;
+        self.parts.sort_by_cell(g);
+        let cap = 2 * self.k * self.k;
+        let n = self.parts.len();
+        self.ws.keep.clear();
+        self.ws.keep.resize(n, true);
+        let mut removed = false;
+        let mut empty = Vec::new();
+        for c in 0..g.n_cells() {
+            let r = self.parts.in_cell(c);
+            if g.solid[c] {
+                for p in r {
+                    self.ws.keep[p] = false;
+                    removed = true;
+                }
+                continue;
+            }
+            if r.is_empty() {
+                empty.push(c);
+            } else if r.len() > cap {
+                for p in r.start + cap..r.end {
+                    self.ws.keep[p] = false;
+                }
+                removed = true;
+            }
+        }
+        if removed {
+            self.parts.retain(&self.ws.keep);
+        }
+        for &c in &empty {
+            let (i, j) = (c % g.nx, c / g.nx);
+            let x = (i as f64 + 0.5) * g.dx;
+            let y = (j as f64 + 0.5) * g.dy;
+            let vel = g2p_bilinear::velocity_at(g, FacePair { u: &self.u, v: &self.v }, x, y);
+            self.parts.push(x, y, vel[0], vel[1]);
+        }
+        if removed || !empty.is_empty() {
+            self.parts.sort_by_cell(g);
+        }
+        empty.len()
+    }
+
+    /// Accumulate the window mean (when `output.average_over` is set). Each step's dt goes to the
+    /// window its end time falls in; a window closes when a step ends on or beyond its end.
+    fn update_average(&mut self, dt: f64) {
+        let t = self.clock.time;
+        let Some(a) = self.averager.as_mut() else {
+            return;
+        };
+        let idx = ((t - 1e-9 * a.window) / a.window).floor().max(0.0) as u64;
+        if idx > a.index && a.acc_t > 0.0 {
+            close_window(a, (a.index + 1) as f64 * a.window);
+        }
+        a.index = a.index.max(idx);
+        for (acc, x) in a.acc_u.iter_mut().zip(&self.u) {
+            *acc += dt * x;
+        }
+        for (acc, x) in a.acc_v.iter_mut().zip(&self.v) {
+            *acc += dt * x;
+        }
+        for (acc, x) in a.acc_p.iter_mut().zip(&self.p) {
+            *acc += dt * x;
+        }
+        a.acc_t += dt;
+        let end = (a.index + 1) as f64 * a.window;
+        if t >= end - 1e-9 * a.window {
+            close_window(a, end);
+            a.index += 1;
+        }
+    }
+}
+
+/// Finish the current window: store its mean and the change against the previous mean.
+fn close_window(a: &mut crate::simulation::Averager, end: f64) {
+    let inv = 1.0 / a.acc_t;
+    let mean = |acc: &mut Vec<f64>| -> Vec<f64> {
+        let m = acc.iter().map(|x| x * inv).collect();
+        acc.iter_mut().for_each(|x| *x = 0.0);
+        m
+    };
+    let (mu, mv, mp) = (mean(&mut a.acc_u), mean(&mut a.acc_v), mean(&mut a.acc_p));
+    if let Some((pu, pv, _, _)) = &a.last {
+        let r = mu
+            .iter()
+            .zip(pu)
+            .chain(mv.iter().zip(pv))
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            / a.window;
+        a.residual = Some(r);
+    }
+    a.last = Some((mu, mv, mp, end));
+    a.acc_t = 0.0;
+}

@@ -1,0 +1,47 @@
+//! G2P `bilinear`: each velocity component interpolated bilinearly on its own face grid
+//! (the eps -> 0 limit of the 4-node MQ interpolant), with the FLIP/PIC blend
+//!
+//! `u_p <- flip (u_p + I_copy(u_g - u_g_before)) + (1 - flip) I_mirror(u_g)`.
+//!
+//! The increment uses copy (zero-gradient) ghosts beyond walls, as a pressure gradient would;
+//! the velocity itself uses no-slip mirror ghosts (measured: what met Ghia in the prototype).
+
+use crate::grid::{Ghost, MacGrid};
+use crate::particles::Particles;
+use rayon::prelude::*;
+
+/// Grid field pair (u-faces, v-faces).
+#[derive(Debug, Clone, Copy)]
+pub struct FacePair<'a> {
+    pub u: &'a [f64],
+    pub v: &'a [f64],
+}
+
+/// Bilinear velocity at (x, y) with no-slip ghosts.
+#[inline]
+pub fn velocity_at(grid: &MacGrid, f: FacePair<'_>, x: f64, y: f64) -> [f64; 2] {
+    [
+        grid.sample_u(f.u, x, y, Ghost::Mirror),
+        grid.sample_v(f.v, x, y, Ghost::Mirror),
+    ]
+}
+
+/// Update the particle velocities from the corrected grid field `new` and the increment `delta`
+/// (= new - field before the viscous/pressure update), blend factor `flip` in [0, 1].
+pub fn g2p(grid: &MacGrid, parts: &mut Particles, new: FacePair<'_>, delta: FacePair<'_>, flip: f64) {
+    let pic = 1.0 - flip;
+    let Particles { x, y, u, v, .. } = parts;
+    (x.par_iter(), y.par_iter(), u.par_iter_mut(), v.par_iter_mut())
+        .into_par_iter()
+        .with_min_len(1024)
+        .for_each(|(&x, &y, u, v)| {
+            let mut nu = pic * grid.sample_u(new.u, x, y, Ghost::Mirror);
+            let mut nv = pic * grid.sample_v(new.v, x, y, Ghost::Mirror);
+            if flip > 0.0 {
+                nu += flip * (*u + grid.sample_u(delta.u, x, y, Ghost::Copy));
+                nv += flip * (*v + grid.sample_v(delta.v, x, y, Ghost::Copy));
+            }
+            *u = nu;
+            *v = nv;
+        });
+}
