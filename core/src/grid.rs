@@ -23,7 +23,7 @@ pub enum SideKind {
 pub enum Ghost {
     /// No-slip mirror: ghost = 2 U_wall - inner (velocities).
     Mirror,
-    /// Zero normal gradient: ghost = inner (pressure gradients, velocity increments).
+    /// Zero normal gradient: ghost = inner (pressure gradients).
     Copy,
 }
 

@@ -57,6 +57,9 @@ pub trait Monitor {
     fn cancelled(&mut self) -> bool {
         false
     }
+    /// Called after every successful step with read access to the whole simulation (take
+    /// snapshots of fields, or a [`Simulation::checkpoint`] every K steps, here).
+    fn after_step(&mut self, _sim: &Simulation) {}
 }
 
 /// A monitor that does nothing.
@@ -462,6 +465,7 @@ impl Simulation {
                     if report || done_time || steady {
                         monitor.on_record(&d);
                     }
+                    monitor.after_step(self);
                     if steady {
                         return summary(
                             self,

@@ -68,7 +68,8 @@ impl Simulation {
                 cfl_dt.min(0.5 * self.viscous_limit())
             }
         };
-        dt.min(left)
+        // never past t_end (steps requested beyond it keep the regular size)
+        if left > 1e-12 * self.scene.stop.t_end { dt.min(left) } else { dt }
     }
 
     /// Largest stable explicit viscous step for the scheme in use, T.

@@ -83,10 +83,14 @@ mod tests {
 
     #[test]
     fn exact_on_tensor_cubics_including_shifted_stencils() {
-        let f = |x: f64, y: f64| 0.25 * (x.powi(3) + y.powi(3)) + 0.1 * x * x * y + 0.2 * x * y * y
-            + 0.3 * x * x
-            + 1.7 * x.powi(3) * y.powi(3)
-            - 2.0;
+        let f = |x: f64, y: f64| {
+            0.25 * (x.powi(3) + y.powi(3))
+                + 0.1 * x * x * y
+                + 0.2 * x * y * y
+                + 0.3 * x * x
+                + 1.7 * x.powi(3) * y.powi(3)
+                - 2.0
+        };
         let n = 9;
         let h = 1.0 / (n as f64 - 1.0);
         for cell in [0usize, 3, 7] {

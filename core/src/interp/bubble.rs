@@ -70,6 +70,14 @@ pub fn corner_second_differences(g: &[[f64; 4]; 4]) -> (f64, f64) {
     (0.25 * d2x, 0.25 * d2y)
 }
 
+/// Second-order one-sided undivided second difference at a boundary node:
+/// `2 f0 - 5 f1 + 4 f2 - f3` from the node `f0` and its next three inward neighbours
+/// (`= h^2 f''(x_0) + O(h^4)`; exact for cubics).
+#[inline]
+pub fn boundary_second_difference(f: [f64; 4]) -> f64 {
+    2.0 * f[0] - 5.0 * f[1] + 4.0 * f[2] - f[3]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,7 +123,8 @@ mod tests {
         let h = 0.1;
         let (x0, y0) = (0.3, -0.2);
         let pts = [(0.25, -0.75), (-0.75, 0.75), (0.1, 0.0), (1.0, -1.0)];
-        let cases: [(&dyn Fn(f64, f64) -> f64, bool); 5] = [
+        type Case<'a> = (&'a dyn Fn(f64, f64) -> f64, bool);
+        let cases: [Case; 5] = [
             (&|_, _| 3.25, true),
             (&|x, y| 1.0 + 2.0 * x - 0.7 * y, true),
             (&|x, y| x * x + y * y - x * y, true),
@@ -135,10 +144,21 @@ mod tests {
                 assert!((a - exact).abs() < 1e-12 * exact.abs().max(1.0), "aniso");
                 let b = rbf_bubble(cell, ring, g[2][2], xi, eta);
                 if iso_exact {
-                    assert!((b - exact).abs() < 1e-12 * exact.abs().max(1.0), "iso {b} {exact}");
+                    assert!(
+                        (b - exact).abs() < 1e-12 * exact.abs().max(1.0),
+                        "iso {b} {exact}"
+                    );
                 }
             }
         }
+    }
+
+    #[test]
+    fn boundary_second_difference_is_exact_for_cubics() {
+        let f = |x: f64| 0.3 - x + 2.0 * x * x - 0.7 * x.powi(3);
+        let h = 0.1;
+        let d = boundary_second_difference([f(0.0), f(h), f(2.0 * h), f(3.0 * h)]);
+        assert!((d - h * h * 4.0).abs() < 1e-14, "{d}");
     }
 
     #[test]

@@ -40,7 +40,10 @@ fn parse_term(t: &str) -> Result<(f64, usize, usize), String> {
     };
     let t = t.replace("**", "^");
     let (num, den) = match t.split_once('/') {
-        Some((a, b)) => (a.to_string(), b.parse::<f64>().map_err(|e| format!("{t}: {e}"))?),
+        Some((a, b)) => (
+            a.to_string(),
+            b.parse::<f64>().map_err(|e| format!("{t}: {e}"))?,
+        ),
         None => (t.clone(), 1.0),
     };
     let (mut c, mut px, mut py) = (1.0, 0usize, 0usize);
@@ -324,8 +327,8 @@ pub fn mac_linear(faces: MacFaces, xi: f64, eta: f64, dx: f64, dy: f64) -> Veloc
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
-    use super::super::dense::dd::{self, Dd};
     use super::*;
 
     const NODES: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
@@ -343,7 +346,13 @@ mod tests {
     #[test]
     fn table_parses_and_is_divergence_free_term_by_term() {
         let tab = parse_table(TABLE_SRC).expect("parse");
-        let nonzero = tab.iter().flatten().flatten().flatten().filter(|c| **c != 0.0).count();
+        let nonzero = tab
+            .iter()
+            .flatten()
+            .flatten()
+            .flatten()
+            .filter(|c| **c != 0.0)
+            .count();
         assert!(nonzero > 400, "{nonzero}");
         // d/dX P_k + d/dY Q_k = 0, coefficient by coefficient, for every data variable
         for k in 0..3 {
@@ -388,71 +397,89 @@ mod tests {
         assert!(close(q[2], -147.0 * sv / 64.0 - 201.0 * du / 128.0));
     }
 
-    /// Independent check of the table: the full 8x8 system with the normalised kernel
-    /// `Psi = [[1 + eps x^2, eps xy], [eps xy, 1 + eps y^2]] / q^3` solved in double-double at
-    /// eps = k 2^-13, k = +-1..+-4, and the degree-7 fit's first three coefficients.
+    /// Independent check of the table: the Laurent expansion of the full 8x8 system with the
+    /// normalised kernel `Psi = [[1 + eps x^2, eps xy], [eps xy, 1 + eps y^2]] / q^3`, built
+    /// from `Psi_k = b_k r^2k I + b_{k-1} r^2(k-1) [[x^2, xy], [xy, y^2]]`,
+    /// `b_k = binom(-3/2, k)`, and solved by the block-Toeplitz method of `flat_limit` in
+    /// double (no closed forms involved). Also checks the report's pole order 3.
     #[test]
-    fn table_matches_double_double_solve() {
-        let psi = |d: [f64; 2], eps: Dd| -> [Dd; 4] {
-            let (x, y) = (Dd::new(d[0]), Dd::new(d[1]));
-            let one = Dd::new(1.0);
-            let q = (one + eps * (x * x + y * y)).sqrt();
-            let q3 = q * q * q;
+    fn table_matches_toeplitz_expansion() {
+        use super::super::flat_limit::{FlatLimitParams, laurent_solve};
+        // internal units: coordinates / sqrt(8) (max r^2 = 1), eps_int = 8 eps_local
+        let sc = 1.0 / 8f64.sqrt();
+        let pts = NODES.map(|p| [p[0] * sc, p[1] * sc]);
+        let nb = 12;
+        let mut bk = vec![1.0; nb];
+        for k in 1..nb {
+            bk[k] = bk[k - 1] * (-1.5 - (k as f64 - 1.0)) / k as f64;
+        }
+        let psi_k = |k: usize, d: [f64; 2]| -> [f64; 4] {
+            let r2 = d[0] * d[0] + d[1] * d[1];
+            let iso = bk[k] * r2.powi(k as i32);
+            let m = if k == 0 {
+                0.0
+            } else {
+                bk[k - 1] * r2.powi(k as i32 - 1)
+            };
             [
-                (one + eps * x * x) / q3,
-                eps * x * y / q3,
-                eps * x * y / q3,
-                (one + eps * y * y) / q3,
+                iso + m * d[0] * d[0],
+                m * d[0] * d[1],
+                m * d[0] * d[1],
+                iso + m * d[1] * d[1],
             ]
         };
-        let u = [0.3, -1.2, 0.7, 2.0];
-        let v = [-0.4, 0.9, 0.25, -1.1];
-        let x = [0.37, -0.61];
-        let h = (2.0f64).powi(-13);
-        let ks = [-4.0, -3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0];
-        let mut su = Vec::new();
-        let mut sv = Vec::new();
-        for &k in &ks {
-            let eps = Dd::new(k * h);
-            let mut a = vec![Dd::new(0.0); 64];
+        let blocks = |k: usize| -> Vec<f64> {
+            let mut a = vec![0.0; 64];
             for i in 0..4 {
                 for j in 0..4 {
-                    let d = [NODES[i][0] - NODES[j][0], NODES[i][1] - NODES[j][1]];
-                    let m = psi(d, eps);
+                    let d = [pts[i][0] - pts[j][0], pts[i][1] - pts[j][1]];
+                    let m = psi_k(k, d);
                     a[i * 8 + j] = m[0];
                     a[i * 8 + 4 + j] = m[1];
                     a[(i + 4) * 8 + j] = m[2];
                     a[(i + 4) * 8 + 4 + j] = m[3];
                 }
             }
-            let rhs: Vec<Dd> = u.iter().chain(&v).map(|&z| Dd::new(z)).collect();
-            let c = dd::solve(a, rhs, 8);
-            let (mut uu, mut vv) = (Dd::new(0.0), Dd::new(0.0));
-            for j in 0..4 {
-                let m = psi([x[0] - NODES[j][0], x[1] - NODES[j][1]], eps);
-                uu = uu + m[0] * c[j] + m[1] * c[j + 4];
-                vv = vv + m[2] * c[j] + m[3] * c[j + 4];
-            }
-            su.push(uu);
-            sv.push(vv);
-        }
-        let fit = |vals: Vec<Dd>| -> [f64; 3] {
-            let mut vand = Vec::new();
-            for &k in &ks {
-                let mut p = Dd::new(1.0);
-                for _ in 0..8 {
-                    vand.push(p);
-                    p = p * Dd::new(k);
+            a
+        };
+        let mut rng = Rng(2024);
+        let params = FlatLimitParams {
+            terms: 2,
+            ..FlatLimitParams::default()
+        };
+        for _ in 0..5 {
+            let u = [0; 4].map(|_| 2.0 * rng.next() - 1.0);
+            let v = [0; 4].map(|_| 2.0 * rng.next() - 1.0);
+            let data: Vec<f64> = u.iter().chain(&v).copied().collect();
+            let (s, alpha) = laurent_solve(&blocks, 8, &data, &params).expect("expansion");
+            assert_eq!(s, 3);
+            let cell = DivFreeCell::new(u, v);
+            for x in [[0.37, -0.61], [-0.75, 0.25], [0.0, 0.0], [0.9, 0.95]] {
+                let xi = [x[0] * sc, x[1] * sc];
+                let (p, q) = cell.series_at(x[0], x[1]);
+                for m in -3i32..=2 {
+                    let (mut su, mut sv) = (0.0, 0.0);
+                    for j in 0..=((m + 3) as usize) {
+                        let blk = (m - j as i32 + 3) as usize;
+                        let al = &alpha[blk * 8..(blk + 1) * 8];
+                        for i in 0..4 {
+                            let ps = psi_k(j, [xi[0] - pts[i][0], xi[1] - pts[i][1]]);
+                            su += ps[0] * al[i] + ps[1] * al[4 + i];
+                            sv += ps[2] * al[i] + ps[3] * al[4 + i];
+                        }
+                    }
+                    let f = 8f64.powi(m);
+                    let (su, sv) = (su * f, sv * f);
+                    if m < 0 {
+                        assert!(su.abs() < 1e-9 && sv.abs() < 1e-9, "singular part {m}");
+                    } else {
+                        let k = m as usize;
+                        let tol = 1e-9 * (1.0 + p[k].abs().max(q[k].abs()));
+                        assert!((su - p[k]).abs() < tol, "P{k}: {su} vs {}", p[k]);
+                        assert!((sv - q[k]).abs() < tol, "Q{k}: {sv} vs {}", q[k]);
+                    }
                 }
             }
-            let a = dd::solve(vand, vals, 8);
-            [a[0].to_f64(), a[1].to_f64() / h, a[2].to_f64() / (h * h)]
-        };
-        let (fu, fv) = (fit(su), fit(sv));
-        let (p, q) = DivFreeCell::new(u, v).series_at(x[0], x[1]);
-        for k in 0..3 {
-            assert!((fu[k] - p[k]).abs() < 1e-9 * (1.0 + p[k].abs()), "P{k} {} {}", fu[k], p[k]);
-            assert!((fv[k] - q[k]).abs() < 1e-9 * (1.0 + q[k].abs()), "Q{k} {} {}", fv[k], q[k]);
         }
     }
 
@@ -507,8 +534,9 @@ mod tests {
         }
     }
 
-    /// Report section 4 table: Taylor-Green, flat limit, L2 of the u component over 16
-    /// points per cell: 3.038e-3 (n = 9), 6.604e-4 (n = 17).
+    /// Report section 4 table: Taylor-Green, flat limit, L2 over 16 points per cell:
+    /// 3.038e-3 (n = 9), 6.604e-4 (n = 17), bilinear 1.91e-2, 4.82e-3, all for the vector
+    /// error `sqrt(mean(eu^2 + ev^2))` (the report's "per component" label notwithstanding).
     #[test]
     fn taylor_green_flat_limit_matches_report() {
         use std::f64::consts::PI;
@@ -532,11 +560,15 @@ mod tests {
                     let cell = DivFreeCell::physical(u, v, h, h);
                     for ey in [-0.75, -0.25, 0.25, 0.75] {
                         for ex in [-0.75, -0.25, 0.25, 0.75] {
-                            let (x, y) = ((i as f64 + 0.5 * (ex + 1.0)) * h, (j as f64 + 0.5 * (ey + 1.0)) * h);
+                            let (x, y) = (
+                                (i as f64 + 0.5 * (ex + 1.0)) * h,
+                                (j as f64 + 0.5 * (ey + 1.0)) * h,
+                            );
                             let s = cell.eval(ex, ey, 0.0);
-                            let (ue, _) = tg(x, y);
-                            e2 += (s.u - ue).powi(2);
-                            b2 += (super::super::rbf_mq::bilinear(u, ex, ey) - ue).powi(2);
+                            let (ue, ve) = tg(x, y);
+                            e2 += (s.u - ue).powi(2) + (s.v - ve).powi(2);
+                            let bil = super::super::rbf_mq::bilinear;
+                            b2 += (bil(u, ex, ey) - ue).powi(2) + (bil(v, ex, ey) - ve).powi(2);
                             cnt += 1.0;
                         }
                     }
@@ -557,7 +589,13 @@ mod tests {
         assert_eq!(e, EpsChoice::Predicted(0.0));
         let e = predict_eps([1.0, f64::NAN, 1.0, 1.0], [0.0; 4], 1.0, 0.0, &p);
         assert_eq!(e, EpsChoice::Fallback(FallbackReason::NonFinite));
-        let e = predict_eps([0.1, -0.2, 0.05, 0.3], [0.0, 0.1, -0.1, 0.2], 0.04, -0.01, &p);
+        let e = predict_eps(
+            [0.1, -0.2, 0.05, 0.3],
+            [0.0, 0.1, -0.1, 0.2],
+            0.04,
+            -0.01,
+            &p,
+        );
         assert!(e.eps().is_finite());
     }
 
@@ -573,7 +611,18 @@ mod tests {
             let s = mac_linear(MacFaces { u_w, u_e, v_s, v_n }, x, y, dx, dy);
             assert!(s.div().abs() < 1e-13, "{}", s.div());
         }
-        let s = mac_linear(MacFaces { u_w, u_e, v_s, v_n: 1.0 }, -1.0, 1.0, dx, dy);
+        let s = mac_linear(
+            MacFaces {
+                u_w,
+                u_e,
+                v_s,
+                v_n: 1.0,
+            },
+            -1.0,
+            1.0,
+            dx,
+            dy,
+        );
         assert_eq!((s.u, s.v), (u_w, 1.0));
         assert!((s.div() - ((u_e - u_w) / dx + (1.0 - v_s) / dy)).abs() < 1e-12);
     }

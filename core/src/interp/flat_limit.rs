@@ -5,10 +5,13 @@
 //! `A(eps) = sum_k eps^k A_k`, `A_k = c_k (r_ij^2)^k`, `c_k = binom(1/2, k)`, and
 //! `alpha(eps) = sum_{m >= -s} eps^m alpha_m`, matching powers gives the lower
 //! block-triangular Toeplitz system `sum_{m <= n} A_{n-m} y_m = f delta_{n,s}`, `n < L`,
-//! `y_m = alpha_{m-s}`; its minimum-norm SVD solution has exact leading blocks, so
-//! `L = K + 2s + 1` yields `alpha_{-s}..alpha_K`. The pole order `s` is found by rank
-//! increments: `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` (SVD rank, relative tolerance
-//! 1e-10). Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
+//! `y_m = alpha_{m-s}`; any solution has exact leading blocks, so `L = K + 2s + 1` yields
+//! `alpha_{-s}..alpha_K`. The pole order `s` is found by rank increments:
+//! `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` (SVD rank, relative tolerance 1e-10;
+//! singular values by pivoted QR + one-sided Jacobi). The minimum-norm solution is computed by
+//! a complete orthogonal decomposition (pivoted QR truncated at the known rank
+//! `rank(T_{s+1}) + (L - s - 1) N`, then LQ), which equals the report's SVD minimum-norm
+//! solution for the same rank and is about 4x cheaper. Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
 //!
 //! **Units.** eps and the returned `P_m` are in *local* units: `L^2 = max_ij r_ij^2 / 8`, so a
 //! square stencil of half-width a has `L = a` and the result matches
@@ -37,7 +40,8 @@ pub struct FlatLimitParams {
     pub terms: usize,
     /// Relative SVD rank tolerance for the pole-order rule. Default: 1e-10.
     pub rank_tol: f64,
-    /// Relative cut-off of the pseudo-inverse solve. Default: 1e-14.
+    /// Relative cut-off `|r_kk| > rcond |r_00|` of the minimum-norm solve (never above the
+    /// rank implied by the pole order). Default: 1e-14.
     pub rcond: f64,
     /// Largest pole order searched. Default: 6 (4x4 lattice).
     pub max_pole_order: usize,
@@ -198,6 +202,71 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
     t
 }
 
+/// Block-Toeplitz Laurent solve: for `A(eps) = sum_k eps^k A_k` (`blocks(k)` gives the
+/// row-major `n x n` block `A_k`, `A_0` included) finds the pole order `s` by rank increments
+/// and returns `(s, [alpha_{-s}, ..., alpha_K])` (blocks of length n, `K = params.terms`) of
+/// `A(eps)^{-1} f`, from the minimum-norm solution of `T_L y = f e_s`, `L = K + 2s + 1`.
+///
+/// Works for any kernel with a power-series matrix (the divergence-free kernel's tests use it).
+///
+/// # Errors
+/// `PoleOrderNotFound` when no increment reaches n up to `params.max_pole_order`;
+/// `NonFiniteResult`.
+pub(crate) fn laurent_solve(
+    blocks: &dyn Fn(usize) -> Vec<f64>,
+    n: usize,
+    f: &[f64],
+    params: &FlatLimitParams,
+) -> Result<(usize, Vec<f64>), FlatLimitError> {
+    let max_s = params.max_pole_order;
+    let mut a: Vec<Vec<f64>> = Vec::new();
+    let grow = |a: &mut Vec<Vec<f64>>, upto: usize| {
+        while a.len() < upto {
+            a.push(blocks(a.len()));
+        }
+    };
+    // pole order by rank increments
+    let mut prev_rank = 0usize;
+    let mut pole = None;
+    for l in 1..=max_s + 1 {
+        grow(&mut a, l);
+        let sv = dense::singular_values(toeplitz(&a, n, l), n * l, n * l);
+        let rank = dense::rank(&sv, params.rank_tol);
+        if sv.iter().any(|x| !x.is_finite()) {
+            return Err(FlatLimitError::NonFiniteResult);
+        }
+        if rank.saturating_sub(prev_rank) >= n {
+            pole = Some(l - 1);
+            break;
+        }
+        prev_rank = rank;
+    }
+    let s = pole.ok_or(FlatLimitError::PoleOrderNotFound {
+        max_pole_order: max_s,
+    })?;
+    let l = params.terms + 2 * s + 1;
+    grow(&mut a, l);
+    let dim = n * l;
+    let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let keep = (params.terms + s + 1) * n;
+    if fmax == 0.0 {
+        return Ok((s, vec![0.0; keep]));
+    }
+    // scale data to unit size for the solve, undo afterwards
+    let mut b = vec![0.0; dim];
+    for (bi, fi) in b[s * n..(s + 1) * n].iter_mut().zip(f) {
+        *bi = fi / fmax;
+    }
+    // rank(T_L) = rank(T_{s+1}) + (L - s - 1) n once the increments have reached n
+    let rank_l = prev_rank + (l - s) * n;
+    let (y, _) = dense::min_norm_solve(toeplitz(&a, n, l), dim, dim, &b, rank_l, params.rcond);
+    let alpha: Vec<f64> = y[..keep].iter().map(|v| v * fmax).collect();
+    if alpha.iter().any(|v| !v.is_finite()) {
+        return Err(FlatLimitError::NonFiniteResult);
+    }
+    Ok((s, alpha))
+}
+
 /// Expands the MQ interpolant of `values` on `nodes` (physical coordinates) about `centre`.
 ///
 /// # Errors
@@ -246,69 +315,17 @@ pub fn expand(
         .map(|p| [p[0] * inv_scale, p[1] * inv_scale])
         .collect();
     let k_terms = params.terms;
-    let max_s = params.max_pole_order;
-    let nblocks = k_terms + 2 * max_s + 1;
-    let c = mq_coefficients(nblocks);
+    let c = mq_coefficients(k_terms + 2 * params.max_pole_order + 1);
     let mut r2 = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..n {
             r2[i * n + j] = d2(pts[i], pts[j]);
         }
     }
-    // A_k = c_k (r^2)^k, row-major, built lazily up to the needed order
-    let mut a: Vec<Vec<f64>> = vec![vec![1.0; n * n]];
-    let grow = |a: &mut Vec<Vec<f64>>, upto: usize| {
-        while a.len() < upto {
-            let k = a.len();
-            let prev = &a[k - 1];
-            let blk: Vec<f64> = (0..n * n)
-                .map(|e| {
-                    let pw = if k == 1 { r2[e] } else { prev[e] / c[k - 1] * r2[e] };
-                    c[k] * pw
-                })
-                .collect();
-            a.push(blk);
-        }
-    };
-    // pole order by rank increments
-    let mut prev_rank = 0usize;
-    let mut pole = None;
-    for l in 1..=max_s + 1 {
-        grow(&mut a, l);
-        let rank = if l == 1 {
-            1 // A_0 is the all-ones matrix
-        } else {
-            dense::svd(toeplitz(&a, n, l), n * l, n * l).rank(params.rank_tol)
-        };
-        if rank.saturating_sub(prev_rank) >= n {
-            pole = Some(l - 1);
-            break;
-        }
-        prev_rank = rank;
-    }
-    let s = pole.ok_or(FlatLimitError::PoleOrderNotFound {
-        max_pole_order: max_s,
-    })?;
-    let l = k_terms + 2 * s + 1;
-    grow(&mut a, l);
-    let dim = n * l;
-    let mut b = vec![0.0; dim];
-    b[s * n..(s + 1) * n].copy_from_slice(values);
+    // A_k = c_k (r^2)^k, row-major
+    let blocks = |k: usize| -> Vec<f64> { r2.iter().map(|&x| c[k] * x.powi(k as i32)).collect() };
+    let (s, alpha) = laurent_solve(&blocks, n, values, params)?;
     let fmax = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let y = if fmax == 0.0 {
-        vec![0.0; dim]
-    } else {
-        // scale data to unit size for the solve, undo afterwards
-        b.iter_mut().for_each(|v| *v /= fmax);
-        let mut y = dense::svd(toeplitz(&a, n, l), dim, dim).solve(&b, params.rcond);
-        y.iter_mut().for_each(|v| *v *= fmax);
-        y
-    };
-    let keep = (k_terms + s + 1) * n;
-    let alpha = y[..keep].to_vec();
-    if alpha.iter().any(|v| !v.is_finite()) {
-        return Err(FlatLimitError::NonFiniteResult);
-    }
     Ok(FlatLimitExpansion {
         nodes: pts,
         centre,
@@ -385,7 +402,12 @@ impl FlatLimitExpansion {
             return Err(FlatLimitError::NonFiniteInput);
         }
         let ser = self.series_at(x);
-        if ser.singular.iter().chain(&ser.regular).any(|v| !v.is_finite()) {
+        if ser
+            .singular
+            .iter()
+            .chain(&ser.regular)
+            .any(|v| !v.is_finite())
+        {
             return Err(FlatLimitError::NonFiniteResult);
         }
         let sing = ser.singular.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -497,6 +519,7 @@ pub fn p2g(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::super::rbf_mq;
     use super::*;
@@ -646,7 +669,14 @@ mod tests {
 
     #[test]
     fn quadrant_selection_and_errors() {
-        let pts = [[0.5, 0.5], [-0.2, 0.1], [0.3, -0.4], [-0.6, -0.6], [0.1, 0.1], [-0.1, -0.1]];
+        let pts = [
+            [0.5, 0.5],
+            [-0.2, 0.1],
+            [0.3, -0.4],
+            [-0.6, -0.6],
+            [0.1, 0.1],
+            [-0.1, -0.1],
+        ];
         assert_eq!(quadrant_stencil(&pts, [0.0, 0.0], 1.0), Ok([5, 2, 4, 1]));
         assert_eq!(
             quadrant_stencil(&pts[..2], [0.0, 0.0], 1.0),
@@ -673,54 +703,83 @@ mod tests {
             Some(FlatLimitError::NonFiniteInput)
         );
         let big = interpolate(&SQUARE, &[1.0, 2.0, 3.0, 0.0], [0.0, 0.0], 0.05, &p);
-        assert!(matches!(big, Err(FlatLimitError::EpsBeyondRadius { .. })), "{big:?}");
+        assert!(
+            matches!(big, Err(FlatLimitError::EpsBeyondRadius { .. })),
+            "{big:?}"
+        );
     }
 
-    /// Property test: 1e5 random particle clouds (with degenerate draws mixed in) through the
-    /// P2G path never give a non-finite value; fallbacks are counted by reason.
+    /// Property test: 1e5 random particle clouds (degenerate draws mixed in) through the P2G
+    /// path never give a non-finite value; fallbacks are counted by reason.
     #[test]
     fn random_clouds_never_non_finite() {
         let mut rng = Rng(0xDEAD_BEEF_CAFE_F00D);
         let p = FlatLimitParams::default();
         let n_clouds = 100_000;
         let mut fallbacks = std::collections::BTreeMap::<&str, usize>::new();
-        let mut ok = 0usize;
+        let (mut ok, mut worst) = (0usize, 0.0f64);
         for c in 0..n_clouds {
-            let np = 2 + (rng.next() * 8.0) as usize;
             let scale = 10f64.powf(6.0 * rng.next() - 3.0);
-            let mut pts: Vec<[f64; 2]> = (0..np)
-                .map(|_| [scale * (2.0 * rng.next() - 1.0), scale * (2.0 * rng.next() - 1.0)])
-                .collect();
-            match c % 10 {
-                // exact duplicates
-                7 => pts[1] = pts[0],
+            let mut u = |lo: f64, hi: f64| scale * (lo + (hi - lo) * rng.next());
+            // 80 %: one particle per quadrant plus up to 5 extra; 20 %: 2..9 uniform particles
+            let mut pts: Vec<[f64; 2]> = if c % 5 != 0 {
+                let mut v = vec![
+                    [u(-1.0, 0.0), u(-1.0, 0.0)],
+                    [u(0.0, 1.0), u(-1.0, 0.0)],
+                    [u(0.0, 1.0), u(0.0, 1.0)],
+                    [u(-1.0, 0.0), u(0.0, 1.0)],
+                ];
+                let extra = (c / 5) % 6;
+                v.extend((0..extra).map(|_| [u(-1.0, 1.0), u(-1.0, 1.0)]));
+                v
+            } else {
+                (0..2 + (c / 5) % 8)
+                    .map(|_| [u(-1.0, 1.0), u(-1.0, 1.0)])
+                    .collect()
+            };
+            let k = pts.len();
+            match c % 20 {
+                // duplicate inside one quadrant (the nearest-per-quadrant rule drops one)
+                3 => pts[k - 1] = pts[2],
                 // near-collinear
-                8 => pts.iter_mut().for_each(|q| q[1] = 1e-9 * scale * q[0] + 1e-12 * q[1]),
+                7 => pts
+                    .iter_mut()
+                    .for_each(|q| q[1] = 1e-9 * q[0] + 1e-12 * scale * q[1].signum()),
+                // nearly coincident pair straddling the quadrant boundary x = 0
+                11 => {
+                    pts[0] = [-1e-14 * scale, -0.5 * scale];
+                    pts[1] = [1e-14 * scale, -0.5 * scale];
+                }
                 // near-lattice
-                9 => {
-                    for (k, q) in pts.iter_mut().enumerate() {
-                        let (i, j) = ((k % 3) as f64 - 1.0, (k / 3) as f64 - 1.0);
-                        q[0] = scale * (i + 1e-3 * rng.next());
-                        q[1] = scale * (j + 1e-3 * rng.next());
+                13 => {
+                    for (m, q) in pts.iter_mut().enumerate() {
+                        let (i, j) = ((m % 3) as f64 - 1.0, (m / 3 % 3) as f64 - 1.0);
+                        q[0] = scale * (i + 0.5 + 1e-3 * rng.next());
+                        q[1] = scale * (j + 0.5 + 1e-3 * rng.next());
                     }
                 }
                 _ => {}
             }
             let vals: Vec<f64> = pts.iter().map(|_| 2.0 * rng.next() - 1.0).collect();
-            let eps = if c % 2 == 0 { 0.0 } else { 2e-3 * (2.0 * rng.next() - 1.0) };
-            let target = [0.1 * scale * rng.next(), -0.1 * scale * rng.next()];
-            match p2g(&pts, &vals, target, 3.0 * scale, eps, &p) {
+            let eps = if c % 2 == 0 {
+                0.0
+            } else {
+                4e-3 * (2.0 * rng.next() - 1.0)
+            };
+            match p2g(&pts, &vals, [0.0, 0.0], 3.0 * scale, eps, &p) {
                 Ok(v) => {
-                    assert!(v.value.is_finite() && v.radius.is_finite() || v.radius.is_infinite());
-                    assert!(v.value.is_finite(), "cloud {c}");
+                    assert!(v.value.is_finite(), "cloud {c}: {v:?}");
+                    worst = worst.max(v.value.abs());
                     ok += 1;
                 }
                 Err(e) => *fallbacks.entry(e.as_str()).or_default() += 1,
             }
         }
         let total_fb: usize = fallbacks.values().sum();
-        eprintln!("flat_limit 1e5 clouds: ok {ok}, fallbacks {total_fb}: {fallbacks:?}");
+        eprintln!(
+            "flat_limit 1e5 clouds: ok {ok}, fallbacks {total_fb} {fallbacks:?}, max |value| {worst:.3e}"
+        );
         assert_eq!(ok + total_fb, n_clouds);
-        assert!(ok > n_clouds / 4, "too many fallbacks: {fallbacks:?}");
+        assert!(ok > n_clouds / 2, "too many fallbacks: {fallbacks:?}");
     }
 }

@@ -262,15 +262,16 @@ mod tests {
                 rhs.push(mq_dd(f, x, Dd::new(k * h)));
             }
             let a = dd::solve(vand, rhs, 8);
-            let fit = [
-                a[0].to_f64(),
-                a[1].to_f64() / h,
-                a[2].to_f64() / (h * h),
-            ];
+            let fit = [a[0].to_f64(), a[1].to_f64() / h, a[2].to_f64() / (h * h)];
             let closed = cell_series(f, x[0], x[1]);
             for k in 0..3 {
                 let tol = 1e-11 * (1.0 + closed[k].abs());
-                assert!((fit[k] - closed[k]).abs() < tol, "P{k}: {} vs {}", fit[k], closed[k]);
+                assert!(
+                    (fit[k] - closed[k]).abs() < tol,
+                    "P{k}: {} vs {}",
+                    fit[k],
+                    closed[k]
+                );
             }
         }
     }

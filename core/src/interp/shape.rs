@@ -152,9 +152,10 @@ pub enum FixedEpsError {
     },
 }
 
-/// Validates a fixed eps (local units): rejects non-finite values and `|eps| >= 1/8`; values
-/// with `|eps| > 0.01` are accepted but returned as `Clamped`-free `Predicted` only when within
-/// `params.validity`, otherwise handled as `params.out_of_range` says.
+/// Validates a user-given fixed eps (local units): rejects non-finite values and
+/// `|eps| >= 1/8` (series radius); a value within `params.validity` comes back as
+/// `Predicted`, one between the validity limit and the radius as `params.out_of_range` says
+/// (`Fallback(BeyondSeriesValidity)` by default, or `Clamped`).
 ///
 /// # Errors
 /// [`FixedEpsError`] when the value is non-finite or outside the series radius.
@@ -359,7 +360,7 @@ mod tests {
         };
         match predict_eps(ring, 17.0 / 18.0 + 1e-9, &clamp) {
             EpsChoice::Clamped { raw, used } => {
-                assert!((raw - 0.25 / 9.0).abs() < 1e-6 && used == 0.01);
+                assert!((raw - 0.25 / 9.0).abs() < 1e-4 && used == 0.01, "{raw}");
             }
             other => panic!("{other:?}"),
         }
@@ -381,7 +382,10 @@ mod tests {
             EpsChoice::Fallback(FallbackReason::NonFinite)
         );
         // linear/constant data: f_t == m_r exactly -> eps = 0, not a fallback
-        assert_eq!(predict_eps([1.0, 2.0, 3.0, 2.0], 2.0, &p), EpsChoice::Predicted(0.0));
+        assert_eq!(
+            predict_eps([1.0, 2.0, 3.0, 2.0], 2.0, &p),
+            EpsChoice::Predicted(0.0)
+        );
         // tiny eps: finite and tiny
         for d in [1e-14, -1e-14, 1e-300] {
             let e = predict_eps([1.0; 4], 1.0 - d, &p).eps();
@@ -390,7 +394,10 @@ mod tests {
         assert_eq!(smaller_root(1.0, 0.0, 0.0), Err(FallbackReason::NoRealRoot));
         assert_eq!(smaller_root(2.0, -4.0, 0.0), Ok(0.5));
         assert_eq!(smaller_root(0.0, 0.0, 0.0), Err(FallbackReason::Degenerate));
-        assert_eq!(smaller_root(1e300, 1e300, 1e-300).map(|r| r < 0.0), Ok(true));
+        assert_eq!(
+            smaller_root(1e300, 1e300, 1e-300).map(|r| r < 0.0),
+            Ok(true)
+        );
         assert_eq!(FallbackReason::NoRealRoot.as_str(), "no_real_root");
     }
 

@@ -1,0 +1,154 @@
+//! Properties of the step: transfers, determinism, checkpoints, blow-up detection, and the
+//! registry of shipped cases (every case validates and runs 10 steps).
+
+use mlemp_core::scene::{Boundary, apply_override};
+use mlemp_core::{Monitor, Reason, Scene, Simulation, Status};
+use serde_json::Value;
+
+fn small_cavity(n: usize) -> Scene {
+    let mut s = Scene::default();
+    s.grid.nx = n;
+    s.grid.ny = n;
+    s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
+    s.stop.t_end = 0.5;
+    s
+}
+
+#[test]
+fn uniform_velocity_is_transferred_exactly() {
+    // fully periodic box with a uniform velocity: P2G -> projection -> G2P keeps it to round-off
+    let mut s = Scene::default();
+    s.grid.nx = 12;
+    s.grid.ny = 10;
+    for b in [&mut s.boundaries.left, &mut s.boundaries.right, &mut s.boundaries.top, &mut s.boundaries.bottom] {
+        *b = Boundary::Periodic;
+    }
+    s.initial.velocity = [0.3, -0.2];
+    s.particles.jitter = 0.5;
+    let mut sim = Simulation::new(&s).unwrap();
+    for _ in 0..20 {
+        sim.step().unwrap();
+    }
+    let p = sim.particles();
+    for k in 0..p.len() {
+        assert!((p.u[k] - 0.3).abs() < 1e-12 && (p.v[k] + 0.2).abs() < 1e-12, "particle {k}: {} {}", p.u[k], p.v[k]);
+    }
+}
+
+#[test]
+fn projection_leaves_a_divergence_free_grid() {
+    let mut sim = Simulation::new(&small_cavity(24)).unwrap();
+    for _ in 0..30 {
+        let d = sim.step().unwrap();
+        // relative to the velocity scale U / h
+        assert!(d.div_grid_max * (1.0 / 24.0) <= 1e-10, "{}", d.div_grid_max);
+    }
+}
+
+/// Bit-for-bit equality of the model state (the diagnostics' wall-clock timings excluded).
+fn same_state(a: &mlemp_core::Checkpoint, b: &mlemp_core::Checkpoint) {
+    assert_eq!(a.clock, b.clock);
+    assert_eq!(a.rng, b.rng);
+    assert!(a.particles == b.particles, "particles differ");
+    assert!(a.u == b.u && a.v == b.v && a.p == b.p, "grid fields differ");
+    assert!(a.averager == b.averager, "averages differ");
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let s = small_cavity(16);
+    let mut a = Simulation::new(&s).unwrap();
+    let mut b = Simulation::new(&s).unwrap();
+    a.run(&mut mlemp_core::NoMonitor);
+    b.run(&mut mlemp_core::NoMonitor);
+    same_state(&a.checkpoint(), &b.checkpoint());
+}
+
+#[test]
+fn checkpoint_restart_equals_a_continuous_run() {
+    let mut s = small_cavity(16);
+    s.particles.jitter = 0.3;
+    s.output.average_over = Some(0.1);
+    let mut cont = Simulation::new(&s).unwrap();
+    for _ in 0..40 {
+        cont.step().unwrap();
+    }
+    let mut half = Simulation::new(&s).unwrap();
+    for _ in 0..20 {
+        half.step().unwrap();
+    }
+    let json = serde_json::to_string(&half.checkpoint()).unwrap();
+    let mut resumed = Simulation::restore(&serde_json::from_str(&json).unwrap()).unwrap();
+    for _ in 0..20 {
+        resumed.step().unwrap();
+    }
+    same_state(&cont.checkpoint(), &resumed.checkpoint());
+}
+
+#[test]
+fn a_step_beyond_the_stable_limit_fails_as_diverged_with_a_cause() {
+    let mut s = small_cavity(16);
+    s.time.dt = Some(0.5);
+    s.stop.t_end = 100.0;
+    let mut sim = Simulation::new(&s).unwrap();
+    let r = sim.run(&mut mlemp_core::NoMonitor);
+    assert_eq!(r.status, Status::Failed);
+    assert_eq!(r.reason, Some(Reason::Diverged));
+    assert!(r.steps < 100, "stopped after {} steps", r.steps);
+    assert!(r.message.contains("viscous limit") || r.message.contains("CFL"), "{}", r.message);
+    // never NaN fields as a success: the result carries no metrics
+    assert!(sim.result(&r, None).metrics.is_empty());
+}
+
+struct CancelAfter(u64, u64);
+impl Monitor for CancelAfter {
+    fn cancelled(&mut self) -> bool {
+        self.1 += 1;
+        self.1 > self.0
+    }
+}
+
+#[test]
+fn cancellation_stops_between_steps() {
+    let mut sim = Simulation::new(&small_cavity(16)).unwrap();
+    let r = sim.run(&mut CancelAfter(5, 0));
+    assert_eq!(r.status, Status::Cancelled);
+    assert_eq!(r.steps, 5);
+}
+
+#[test]
+fn steady_stop_on_window_means() {
+    let mut s = small_cavity(16);
+    s.stop.t_end = 200.0;
+    s.output.average_over = Some(2.0);
+    s.stop.steady_tol = Some(2e-2);
+    let mut sim = Simulation::new(&s).unwrap();
+    let r = sim.run(&mut mlemp_core::NoMonitor);
+    assert_eq!(r.status, Status::Succeeded);
+    assert_eq!(r.stopped_by, Some(mlemp_core::StopCause::Steady), "{}", r.message);
+    assert!(r.t < 200.0);
+}
+
+#[test]
+fn every_shipped_case_validates_and_runs_ten_steps() {
+    let dir = format!("{}/../cases", env!("CARGO_MANIFEST_DIR"));
+    let mut n = 0;
+    let mut entries: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.extension().and_then(|e| e.to_str()) != Some("json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        apply_override(&mut v, "stop.max_steps=10").unwrap();
+        let scene = Scene::from_value(&v).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+        assert!(!scene.description.is_empty(), "{}: every case states its Re definition", path.display());
+        let mut sim = Simulation::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let r = sim.run(&mut mlemp_core::NoMonitor);
+        assert_eq!(r.status, Status::Succeeded, "{}: {}", path.display(), r.message);
+        assert_eq!(r.steps, 10);
+        n += 1;
+    }
+    assert!(n >= 8, "found only {n} cases");
+}
