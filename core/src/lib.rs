@@ -9,6 +9,7 @@ pub mod diagnostics;
 pub mod fields;
 pub mod format;
 pub mod grid;
+pub mod interp;
 pub mod output;
 pub mod particles;
 pub mod pressure;

@@ -200,7 +200,7 @@ impl Simulation {
             acc_p: vec![0.0; grid.n_cells()],
             ..Averager::default()
         });
-        let ws = crate::stepper::Workspace::new(&grid);
+        let ws = crate::stepper::Workspace::new(&grid, k);
         let u_ref = velocity_scale(scene);
         Ok(Simulation {
             scene: scene.clone(),

@@ -34,10 +34,14 @@ pub struct Workspace {
     du: Vec<f64>,
     dv: Vec<f64>,
     keep: Vec<bool>,
+    /// MPS kernel constants (viscous scheme `mps`) and particle scratch.
+    mps: viscous::mps::MpsConstants,
+    pu: Vec<f64>,
+    pv: Vec<f64>,
 }
 
 impl Workspace {
-    pub fn new(grid: &MacGrid) -> Workspace {
+    pub fn new(grid: &MacGrid, k: usize) -> Workspace {
         Workspace {
             u_p2g: vec![0.0; grid.n_u()],
             v_p2g: vec![0.0; grid.n_v()],
@@ -46,6 +50,9 @@ impl Workspace {
             du: vec![0.0; grid.n_u()],
             dv: vec![0.0; grid.n_v()],
             keep: Vec::new(),
+            mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
+            pu: Vec::new(),
+            pv: Vec::new(),
         }
     }
 }
@@ -77,7 +84,7 @@ impl Simulation {
         let nu = self.scene.nu();
         match self.scene.schemes.viscous {
             ViscousScheme::Grid => viscous::grid::stable_dt(&self.grid, nu),
-            ViscousScheme::Mps => viscous::grid::stable_dt(&self.grid, nu),
+            ViscousScheme::Mps => viscous::mps::stable_dt(self.ws.mps.l0, nu),
         }
     }
 
@@ -143,11 +150,8 @@ impl Simulation {
         let t0 = Instant::now();
         let mut ms_viscous = 0.0;
         if schemes.viscous == ViscousScheme::Mps {
-            return Err(StepError {
-                step: step_no,
-                reason: Reason::Unsupported,
-                message: "viscous scheme `mps` is not available in this build".into(),
-            });
+            let Workspace { mps, pu, pv, .. } = &mut self.ws;
+            viscous::mps::step(&self.grid, &mut self.parts, mps, &self.u, &self.v, nu, force, dt, pu, pv);
         }
         ms_viscous += ms(t0);
 

@@ -2,4 +2,5 @@
 //! `mps` (the seed's MPS Laplacian on the particles).
 
 pub mod grid;
+pub mod mps;
 
