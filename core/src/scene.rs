@@ -320,6 +320,8 @@ pub enum ViscousScheme {
     /// Explicit 5-point Laplacian on the MAC grid after P2G (default).
     #[default]
     Grid,
+    /// Backward-Euler 5-point Laplacian on the MAC grid (factorised per dt; no viscous dt limit).
+    GridImplicit,
     /// The seed's MPS Laplacian on the particles, mirror-ghost wall particles.
     Mps,
 }

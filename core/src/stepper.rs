@@ -22,7 +22,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// Reused per-step buffers.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Workspace {
     /// Field after P2G (u_g before the viscous/pressure update).
     u_p2g: Vec<f64>,
@@ -38,6 +38,8 @@ pub struct Workspace {
     mps: viscous::mps::MpsConstants,
     pu: Vec<f64>,
     pv: Vec<f64>,
+    /// Implicit viscous operator (viscous scheme `grid_implicit`), built on first use.
+    implicit: Option<viscous::implicit::ImplicitViscous>,
 }
 
 impl Workspace {
@@ -53,6 +55,7 @@ impl Workspace {
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
             pv: Vec::new(),
+            implicit: None,
         }
     }
 }
@@ -72,7 +75,13 @@ impl Simulation {
                 let umax = self.max_particle_speed().max(self.u_ref.min(self.wall_speed_max()));
                 let umax = if umax > 0.0 { umax } else { self.u_ref };
                 let cfl_dt = self.scene.time.cfl * self.grid.h() / umax;
-                cfl_dt.min(0.5 * self.viscous_limit())
+                let dt = cfl_dt.min(0.5 * self.viscous_limit());
+                if self.scene.schemes.viscous == ViscousScheme::GridImplicit {
+                    // few distinct implicit matrices: round down onto a ladder
+                    viscous::implicit::ladder(dt, self.scene.time.cfl * self.grid.h() / self.u_ref)
+                } else {
+                    dt
+                }
             }
         };
         // never past t_end (steps requested beyond it keep the regular size)
@@ -84,6 +93,7 @@ impl Simulation {
         let nu = self.scene.nu();
         match self.scene.schemes.viscous {
             ViscousScheme::Grid => viscous::grid::stable_dt(&self.grid, nu),
+            ViscousScheme::GridImplicit => f64::INFINITY,
             ViscousScheme::Mps => viscous::mps::stable_dt(self.ws.mps.l0, nu),
         }
     }
@@ -186,6 +196,18 @@ impl Simulation {
                 force,
                 dt,
             ),
+            ViscousScheme::GridImplicit => {
+                let iv = self
+                    .ws
+                    .implicit
+                    .get_or_insert_with(|| viscous::implicit::ImplicitViscous::new(&self.grid));
+                iv.step(&self.ws.u_p2g, &self.ws.v_p2g, &mut self.ws.u_new, &mut self.ws.v_new, nu, force, dt)
+                    .map_err(|e| StepError {
+                        step: step_no,
+                        reason: Reason::Internal,
+                        message: e.to_string(),
+                    })?;
+            }
             ViscousScheme::Mps => {
                 self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
                 self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
