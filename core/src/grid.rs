@@ -27,6 +27,18 @@ pub enum Ghost {
     Copy,
 }
 
+/// A bilinear stencil on one face grid: nodes `a0, a1` with weight `ta` along the face's own
+/// axis (never a ghost), and the first node `b0` (may be a ghost: -1 or n) with weight `tb`
+/// across it.
+#[derive(Debug, Clone, Copy)]
+pub struct Stencil {
+    pub a0: usize,
+    pub a1: usize,
+    pub ta: f64,
+    pub b0: isize,
+    pub tb: f64,
+}
+
 /// The staggered grid and its boundary description.
 #[derive(Debug, Clone)]
 pub struct MacGrid {
@@ -187,17 +199,30 @@ impl MacGrid {
     /// Bilinear sample of the u-face field at (x, y), with `ghost` rows beyond bottom/top walls.
     #[inline]
     pub fn sample_u(&self, u: &[f64], x: f64, y: f64, ghost: Ghost) -> f64 {
-        let fx = x / self.dx;
+        self.eval_u(&self.u_stencil(x, y), u, ghost)
+    }
+
+    /// The bilinear stencil of the u-grid at (x, y) (reusable for several u-face fields).
+    #[inline]
+    pub fn u_stencil(&self, x: f64, y: f64) -> Stencil {
+        let (i0, i1, tx) = self.axis_nodes(x / self.dx, self.nx, self.periodic_x(), true);
         let fy = y / self.dy - 0.5;
-        let (i0, i1, tx) = self.axis_nodes(fx, self.nx, self.periodic_x(), true);
         let jf = fy.floor();
-        let ty = fy - jf;
-        let j0 = jf as isize;
-        let row = |j: isize, i: usize| -> f64 {
-            self.u_row_value(u, i, j, ghost)
-        };
-        let a = row(j0, i0) * (1.0 - tx) + row(j0, i1) * tx;
-        let b = row(j0 + 1, i0) * (1.0 - tx) + row(j0 + 1, i1) * tx;
+        Stencil {
+            a0: i0,
+            a1: i1,
+            ta: tx,
+            b0: jf as isize,
+            tb: fy - jf,
+        }
+    }
+
+    /// Evaluate a u-face field on a stencil from [`MacGrid::u_stencil`].
+    #[inline]
+    pub fn eval_u(&self, st: &Stencil, u: &[f64], ghost: Ghost) -> f64 {
+        let (i0, i1, tx, j0, ty) = (st.a0, st.a1, st.ta, st.b0, st.tb);
+        let a = self.u_row_value(u, i0, j0, ghost) * (1.0 - tx) + self.u_row_value(u, i1, j0, ghost) * tx;
+        let b = self.u_row_value(u, i0, j0 + 1, ghost) * (1.0 - tx) + self.u_row_value(u, i1, j0 + 1, ghost) * tx;
         a * (1.0 - ty) + b * ty
     }
 
@@ -227,15 +252,30 @@ impl MacGrid {
     /// Bilinear sample of the v-face field at (x, y), with `ghost` columns beyond left/right walls.
     #[inline]
     pub fn sample_v(&self, v: &[f64], x: f64, y: f64, ghost: Ghost) -> f64 {
+        self.eval_v(&self.v_stencil(x, y), v, ghost)
+    }
+
+    /// The bilinear stencil of the v-grid at (x, y): `a` = rows (y), `b` = columns (x).
+    #[inline]
+    pub fn v_stencil(&self, x: f64, y: f64) -> Stencil {
+        let (j0, j1, ty) = self.axis_nodes(y / self.dy, self.ny, self.periodic_y(), true);
         let fx = x / self.dx - 0.5;
-        let fy = y / self.dy;
-        let (j0, j1, ty) = self.axis_nodes(fy, self.ny, self.periodic_y(), true);
         let if_ = fx.floor();
-        let tx = fx - if_;
-        let i0 = if_ as isize;
-        let col = |i: isize, j: usize| -> f64 { self.v_col_value(v, i, j, ghost) };
-        let a = col(i0, j0) * (1.0 - tx) + col(i0 + 1, j0) * tx;
-        let b = col(i0, j1) * (1.0 - tx) + col(i0 + 1, j1) * tx;
+        Stencil {
+            a0: j0,
+            a1: j1,
+            ta: ty,
+            b0: if_ as isize,
+            tb: fx - if_,
+        }
+    }
+
+    /// Evaluate a v-face field on a stencil from [`MacGrid::v_stencil`].
+    #[inline]
+    pub fn eval_v(&self, st: &Stencil, v: &[f64], ghost: Ghost) -> f64 {
+        let (j0, j1, ty, i0, tx) = (st.a0, st.a1, st.ta, st.b0, st.tb);
+        let a = self.v_col_value(v, i0, j0, ghost) * (1.0 - tx) + self.v_col_value(v, i0 + 1, j0, ghost) * tx;
+        let b = self.v_col_value(v, i0, j1, ghost) * (1.0 - tx) + self.v_col_value(v, i0 + 1, j1, ghost) * tx;
         a * (1.0 - ty) + b * ty
     }
 

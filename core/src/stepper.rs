@@ -40,6 +40,7 @@ pub struct Workspace {
     pv: Vec<f64>,
     /// Implicit viscous operator (viscous scheme `grid_implicit`), built on first use.
     implicit: Option<viscous::implicit::ImplicitViscous>,
+    p2g: p2g_kernel::P2gWorkspace,
 }
 
 impl Workspace {
@@ -56,6 +57,7 @@ impl Workspace {
             pu: Vec::new(),
             pv: Vec::new(),
             implicit: None,
+            p2g: p2g_kernel::P2gWorkspace::default(),
         }
     }
 }
@@ -171,7 +173,7 @@ impl Simulation {
         self.ws.v_p2g.copy_from_slice(&self.v);
         match schemes.p2g {
             P2gScheme::Kernel => {
-                p2g_kernel::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g);
+                p2g_kernel::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g, &mut self.ws.p2g);
             }
             P2gScheme::RbfMq => {
                 return Err(StepError {

@@ -36,11 +36,12 @@ pub fn g2p(grid: &MacGrid, parts: &mut Particles, new: FacePair<'_>, delta: Face
         .into_par_iter()
         .with_min_len(1024)
         .for_each(|(&x, &y, u, v)| {
-            let mut nu = pic * grid.sample_u(new.u, x, y, Ghost::Mirror);
-            let mut nv = pic * grid.sample_v(new.v, x, y, Ghost::Mirror);
+            let (su, sv) = (grid.u_stencil(x, y), grid.v_stencil(x, y));
+            let mut nu = pic * grid.eval_u(&su, new.u, Ghost::Mirror);
+            let mut nv = pic * grid.eval_v(&sv, new.v, Ghost::Mirror);
             if flip > 0.0 {
-                nu += flip * (*u + grid.sample_u(delta.u, x, y, Ghost::Copy));
-                nv += flip * (*v + grid.sample_v(delta.v, x, y, Ghost::Copy));
+                nu += flip * (*u + grid.eval_u(&su, delta.u, Ghost::Copy));
+                nv += flip * (*v + grid.eval_v(&sv, delta.v, Ghost::Copy));
             }
             *u = nu;
             *v = nv;

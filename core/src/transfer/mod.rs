@@ -5,3 +5,5 @@
 
 pub mod g2p_bilinear;
 pub mod p2g_kernel;
+pub mod g2p_interp;
+pub mod p2g_rbf;
