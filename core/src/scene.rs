@@ -302,7 +302,8 @@ impl Default for ParticleSpec {
 pub struct TimeSpec {
     /// Fixed step, T. When set, `cfl` is only used for diagnostics. Default: null (adaptive).
     pub dt: Option<f64>,
-    /// Courant number target for the adaptive step: dt = min(cfl h / |u|max, 0.5 h^2 / (4 nu)).
+    /// Courant number target for the adaptive step: dt = cfl h / |u|max, and with the explicit
+    /// viscous schemes also at most half their stability limit (0.5 h^2 / (4 nu) for `grid`).
     /// Default: 0.5.
     pub cfl: f64,
 }
@@ -317,10 +318,12 @@ impl Default for TimeSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ViscousScheme {
-    /// Explicit 5-point Laplacian on the MAC grid after P2G (default).
-    #[default]
+    /// Explicit 5-point Laplacian on the MAC grid after P2G (dt <= 0.5 h^2 / (4 nu)).
     Grid,
     /// Backward-Euler 5-point Laplacian on the MAC grid (factorised per dt; no viscous dt limit).
+    /// Default: measured on the cavity at 64^2 it is both cheaper (CFL-limited steps) and closer
+    /// to Ghia than the explicit step.
+    #[default]
     GridImplicit,
     /// The seed's MPS Laplacian on the particles, mirror-ghost wall particles.
     Mps,
@@ -378,7 +381,7 @@ pub const EPS_SERIES_RADIUS: f64 = 0.125;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Schemes {
-    /// Default: `grid`.
+    /// Default: `grid_implicit`.
     pub viscous: ViscousScheme,
     /// Default: `kernel`.
     pub p2g: P2gScheme,
@@ -393,7 +396,7 @@ pub struct Schemes {
 impl Default for Schemes {
     fn default() -> Self {
         Schemes {
-            viscous: ViscousScheme::Grid,
+            viscous: ViscousScheme::GridImplicit,
             p2g: P2gScheme::Kernel,
             g2p: G2pScheme::Bilinear,
             flip: 0.95,

@@ -88,7 +88,9 @@ fn checkpoint_restart_equals_a_continuous_run() {
 #[test]
 fn a_step_beyond_the_stable_limit_fails_as_diverged_with_a_cause() {
     let mut s = small_cavity(16);
-    s.time.dt = Some(0.5);
+    // explicit viscous step at 4x its stability limit (h^2 / (4 nu) = 0.098)
+    s.schemes.viscous = mlemp_core::scene::ViscousScheme::Grid;
+    s.time.dt = Some(0.4);
     s.stop.t_end = 100.0;
     let mut sim = Simulation::new(&s).unwrap();
     let r = sim.run(&mut mlemp_core::NoMonitor);

@@ -4,6 +4,6 @@
 //! kernel) lives in [`crate::interp`]; this module applies it to particles and faces.
 
 pub mod g2p_bilinear;
-pub mod p2g_kernel;
 pub mod g2p_interp;
+pub mod p2g_kernel;
 pub mod p2g_rbf;
