@@ -1,7 +1,8 @@
 //! mlemp-client: run scenes locally, validate them (and, later, submit them to a server).
 
-mod rundir;
+mod bench;
 mod run;
+mod rundir;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Run a scene in this process and write its run directory.
     Run(run::RunArgs),
+    /// Time a scene to its stop criterion (median of repeated runs, CPU seconds) beside its error.
+    Bench(bench::BenchArgs),
     /// Check a scene and print every error with its JSON pointer.
     Validate {
         /// Scene file (JSON).
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(args) => run::run(&args),
+        Command::Bench(args) => bench::bench(&args),
         Command::Validate { scene, set } => match run::load_scene(&scene, &set) {
             Ok(s) => {
                 println!("{}: ok ({}x{} cells, {} particles per cell)", scene.display(), s.grid.nx, s.grid.ny, s.particles.per_cell);
