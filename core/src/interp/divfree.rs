@@ -283,11 +283,10 @@ fn sparse_table() -> &'static SparseTable {
         let tab = table();
         let mut terms = Vec::new();
         let mut start = [0usize; 49];
-        for poly in 0..6 {
-            for var in 0..8 {
-                for px in 0..DEG {
-                    for py in 0..DEG {
-                        let c = tab[poly][var][px][py];
+        for (poly, tp) in tab.iter().enumerate() {
+            for (var, tv) in tp.iter().enumerate() {
+                for (px, row) in tv.iter().enumerate() {
+                    for (py, &c) in row.iter().enumerate() {
                         if c != 0.0 {
                             terms.push((px, py, c));
                         }
@@ -331,7 +330,14 @@ pub fn basis_at(x: f64, y: f64, order: usize) -> [[[f64; 8]; 2]; 3] {
 /// [`basis_at`] (with `order >= 2` unless `eps == 0`). Equals
 /// `DivFreeCell::physical(u, v, dx, dy).eval(x, y, eps)` up to rounding.
 #[inline]
-pub fn combine(b: &[[[f64; 8]; 2]; 3], u: [f64; 4], v: [f64; 4], dx: f64, dy: f64, eps: f64) -> [f64; 2] {
+pub fn combine(
+    b: &[[[f64; 8]; 2]; 3],
+    u: [f64; 4],
+    v: [f64; 4],
+    dx: f64,
+    dy: f64,
+    eps: f64,
+) -> [f64; 2] {
     let (hx, hy) = (0.5 * dx, 0.5 * dy);
     let mut d = [0.0; 8];
     for k in 0..4 {
@@ -351,6 +357,23 @@ pub fn combine(b: &[[[f64; 8]; 2]; 3], u: [f64; 4], v: [f64; 4], dx: f64, dy: f6
     out
 }
 
+/// `([P0, P1, P2], [Q0, Q1, Q2])` at the cell centre in closed form (report section 4):
+/// `P0(0) = S_u/4 + 7 D_v/32`, `P1(0) = 9 S_u/32 + 27 D_v/64`, `P2(0) = -147 S_u/64 - 201 D_v/128`
+/// with `S_u = u1+u2+u3+u4`, `D_v = v1-v2+v3-v4`; Q likewise with u and v swapped. Local units;
+/// equals `DivFreeCell::new(u, v).series_at(0, 0)` (tested) at a fraction of its cost.
+pub fn centre_series(u: [f64; 4], v: [f64; 4]) -> ([f64; 3], [f64; 3]) {
+    let s = |a: [f64; 4]| a[0] + a[1] + a[2] + a[3];
+    let d = |a: [f64; 4]| a[0] - a[1] + a[2] - a[3];
+    let f = |sm: f64, dm: f64| {
+        [
+            sm / 4.0 + 7.0 * dm / 32.0,
+            9.0 * sm / 32.0 + 27.0 * dm / 64.0,
+            -147.0 * sm / 64.0 - 201.0 * dm / 128.0,
+        ]
+    };
+    (f(s(u), d(v)), f(s(v), d(u)))
+}
+
 /// One shared eps for u and v (recipe 6.3): the smaller-magnitude real root of the u-ring and
 /// v-ring quadratics `P0(0) + eps P1(0) + eps^2 P2(0) = u_t` (and Q for v) at the ring
 /// centre, times `params.ring_to_inner`, then [`shape::limit`]. Ring values in node order;
@@ -366,7 +389,7 @@ pub fn predict_eps(
     if all.into_iter().any(|x| !x.is_finite()) {
         return EpsChoice::Fallback(FallbackReason::NonFinite);
     }
-    let (p, q) = DivFreeCell::new(ring_u, ring_v).series_at(0.0, 0.0);
+    let (p, q) = centre_series(ring_u, ring_v);
     let ru = shape::smaller_root(p[0] - u_t, p[1], p[2]);
     let rv = shape::smaller_root(q[0] - v_t, q[1], q[2]);
     let root = match (ru, rv) {
@@ -470,6 +493,13 @@ mod tests {
         let dv = v[0] - v[1] + v[2] - v[3];
         let du = u[0] - u[1] + u[2] - u[3];
         let (p, q) = cell.series_at(0.0, 0.0);
+        let (pc, qc) = centre_series(u, v);
+        for k in 0..3 {
+            assert!(
+                (pc[k] - p[k]).abs() < 1e-13 && (qc[k] - q[k]).abs() < 1e-13,
+                "centre P{k}"
+            );
+        }
         let close = |a: f64, b: f64| (a - b).abs() < 1e-13;
         assert!(close(p[0], su / 4.0 + 7.0 * dv / 32.0));
         assert!(close(p[1], 9.0 * su / 32.0 + 27.0 * dv / 64.0));

@@ -54,9 +54,13 @@
 //!   at the wall (odd data about the wall, symmetric stencil).
 //! * `divfree`: the 4-node divergence-free MQ cell ([`divfree`]) needs collocated vectors. The
 //!   nodes are the **cell corners** `(i dx, j dy)`, the cell is the pressure cell containing
-//!   the particle: `u_c(i, j) = (u(i, j-1) + u(i, j))/2`, `v_c(i, j) = (v(i-1, j) + v(i, j))/2`
-//!   (ghosts as above). On a wall corner this gives exactly the wall velocity (normal 0,
-//!   tangential `U_wall`), and averaging is exact for linear fields. The field is
+//!   the particle. Corner values by the 4-point cubic midpoint rule along the component's
+//!   tangential direction: `u_c(i, j) = (9 (u(i, j-1) + u(i, j)) - u(i, j-2) - u(i, j+1))/16`,
+//!   `v_c` likewise in x (ghosts as above). Exact for cubics, and on a wall corner it gives
+//!   exactly the wall velocity (normal 0; tangential `U_wall`, the mirror ghosts being odd
+//!   about it). Measured (Taylor-Green + uniform stream, 32^2 periodic, RMS): 2-point
+//!   averaging `(u(i, j-1) + u(i, j))/2` gave 0.82x bilinear's error (its O(h^2) data error
+//!   swamps the kernel's gain), the cubic rule 0.14x (the report's ~7x). The field is
 //!   divergence-free inside each pressure cell for any data and eps. One shared eps for u and
 //!   v: `fixed`, or `optimum` = [`divfree::predict_eps`] on the corner ring of the nearest
 //!   corner with `1 <= i <= nx-1` (all ring corners are then real, wall corners included;
@@ -159,7 +163,13 @@ struct Res {
 impl Res {
     #[inline]
     fn real(k: usize) -> Res {
-        Res { k0: k, w0: 1.0, k1: k, w1: 0.0, c: 0.0 }
+        Res {
+            k0: k,
+            w0: 1.0,
+            k1: k,
+            w1: 0.0,
+            c: 0.0,
+        }
     }
 }
 
@@ -177,7 +187,11 @@ impl<'a> Comp<'a> {
         Comp {
             d,
             axis: [
-                if grid.periodic_x() { Axis::Periodic } else { Axis::Normal },
+                if grid.periodic_x() {
+                    Axis::Periodic
+                } else {
+                    Axis::Normal
+                },
                 if grid.periodic_y() {
                     Axis::Periodic
                 } else {
@@ -208,7 +222,11 @@ impl<'a> Comp<'a> {
                         hi: grid.wall_speed(Side::Right),
                     }
                 },
-                if grid.periodic_y() { Axis::Periodic } else { Axis::Normal },
+                if grid.periodic_y() {
+                    Axis::Periodic
+                } else {
+                    Axis::Normal
+                },
             ],
             cells: [grid.nx, grid.ny],
             n: [grid.nx, grid.nvy],
@@ -228,7 +246,11 @@ impl<'a> Comp<'a> {
         match self.axis[ax] {
             Axis::Periodic => Res::real(k.rem_euclid(n) as usize),
             Axis::Normal => {
-                let (wall, m) = if k < 0 { (0, -k) } else { (n - 1, 2 * (n - 1) - k) };
+                let (wall, m) = if k < 0 {
+                    (0, -k)
+                } else {
+                    (n - 1, 2 * (n - 1) - k)
+                };
                 Res {
                     k0: wall as usize,
                     w0: 2.0,
@@ -238,10 +260,20 @@ impl<'a> Comp<'a> {
                 }
             }
             Axis::Tangential { lo, hi } => {
-                let (m, uw) = if k < 0 { (-1 - k, lo) } else { (2 * n - 1 - k, hi) };
+                let (m, uw) = if k < 0 {
+                    (-1 - k, lo)
+                } else {
+                    (2 * n - 1 - k, hi)
+                };
                 let m = m.clamp(0, n - 1) as usize;
                 match self.ghost {
-                    Ghost::Mirror => Res { k0: m, w0: -1.0, k1: m, w1: 0.0, c: 2.0 * uw },
+                    Ghost::Mirror => Res {
+                        k0: m,
+                        w0: -1.0,
+                        k1: m,
+                        w1: 0.0,
+                        c: 2.0 * uw,
+                    },
                     Ghost::Copy => Res::real(m),
                 }
             }
@@ -256,7 +288,8 @@ impl<'a> Comp<'a> {
         }
         let (rx, ry) = (self.resolve(0, i), self.resolve(1, j));
         let d = self.d;
-        let col = |a: usize| ry.c + ry.w0 * d[ry.k0 * self.row + a] + ry.w1 * d[ry.k1 * self.row + a];
+        let col =
+            |a: usize| ry.c + ry.w0 * d[ry.k0 * self.row + a] + ry.w1 * d[ry.k1 * self.row + a];
         rx.c + rx.w0 * col(rx.k0) + rx.w1 * col(rx.k1)
     }
 
@@ -318,7 +351,12 @@ impl<'a> Comp<'a> {
                 }
             }
         }
-        Loc { ci: c[0], cj: c[1], xi: 2.0 * t[0] - 1.0, eta: 2.0 * t[1] - 1.0 }
+        Loc {
+            ci: c[0],
+            cj: c[1],
+            xi: 2.0 * t[0] - 1.0,
+            eta: 2.0 * t[1] - 1.0,
+        }
     }
 
     /// Node `k` along `ax` can centre a ring of real nodes.
@@ -333,7 +371,9 @@ impl<'a> Comp<'a> {
     /// The test node: the nearest cell corner whose ring is real, upper/right first on ties.
     #[inline]
     fn test_node(&self, l: &Loc) -> Option<(isize, isize)> {
-        nearest_corner(l, |a, b| self.ring_ok(0, l.ci + a) && self.ring_ok(1, l.cj + b))
+        nearest_corner(l, |a, b| {
+            self.ring_ok(0, l.ci + a) && self.ring_ok(1, l.cj + b)
+        })
     }
 }
 
@@ -395,7 +435,12 @@ struct Choice {
 }
 
 fn choose(c: &Comp, l: &Loc, s: Scalar, rule: EpsRule) -> Choice {
-    let none = Choice { eps: 0.0, tn: None, stencil: false, fallback: false };
+    let none = Choice {
+        eps: 0.0,
+        tn: None,
+        stencil: false,
+        fallback: false,
+    };
     match s {
         Scalar::Mq => {
             let (eps, fallback, tn) = match rule {
@@ -410,11 +455,21 @@ fn choose(c: &Comp, l: &Loc, s: Scalar, rule: EpsRule) -> Choice {
                     }
                 },
             };
-            Choice { eps, tn, stencil: true, fallback }
+            Choice {
+                eps,
+                tn,
+                stencil: true,
+                fallback,
+            }
         }
         Scalar::Bubble => {
             let tn = c.test_node(l);
-            Choice { eps: 0.0, tn, stencil: true, fallback: tn.is_none() }
+            Choice {
+                eps: 0.0,
+                tn,
+                stencil: true,
+                fallback: tn.is_none(),
+            }
         }
         _ => none,
     }
@@ -514,13 +569,22 @@ fn pressure_cell(grid: &MacGrid, x: f64, y: f64) -> Loc {
     };
     let (ci, tx) = axis(x, 1.0 / grid.dx, grid.nx, grid.periodic_x());
     let (cj, ty) = axis(y, 1.0 / grid.dy, grid.ny, grid.periodic_y());
-    Loc { ci, cj, xi: 2.0 * tx - 1.0, eta: 2.0 * ty - 1.0 }
+    Loc {
+        ci,
+        cj,
+        xi: 2.0 * tx - 1.0,
+        eta: 2.0 * ty - 1.0,
+    }
 }
 
 /// Collocated corner velocity `(u, v)` at corner `(i, j)` (`(i dx, j dy)`).
 #[inline]
 fn corner(u: &Comp, v: &Comp, i: isize, j: isize) -> (f64, f64) {
-    (0.5 * (u.at(i, j - 1) + u.at(i, j)), 0.5 * (v.at(i - 1, j) + v.at(i, j)))
+    let mid = |a: f64, b: f64, c: f64, d: f64| (9.0 * (b + c) - a - d) / 16.0;
+    (
+        mid(u.at(i, j - 2), u.at(i, j - 1), u.at(i, j), u.at(i, j + 1)),
+        mid(v.at(i - 2, j), v.at(i - 1, j), v.at(i, j), v.at(i + 1, j)),
+    )
 }
 
 /// The 4 corner vectors of pressure cell `l` in `rbf_mq` order.
@@ -555,14 +619,21 @@ fn divfree_eps(grid: &MacGrid, u: &Comp, v: &Comp, l: &Loc, rule: EpsRule) -> (f
                 (ru[k], rv[k]) = (cu * sx, cv * sy);
             }
             let (ut, vt) = corner(u, v, ti, tj);
-            let ch: EpsChoice = divfree::predict_eps(ru, rv, ut * sx, vt * sy, &EpsParams::default());
+            let ch: EpsChoice =
+                divfree::predict_eps(ru, rv, ut * sx, vt * sy, &EpsParams::default());
             (ch.eps(), ch.is_fallback())
         }
     }
 }
 
 impl<'a> Ctx<'a> {
-    fn new(grid: &'a MacGrid, new: FacePair<'a>, delta: FacePair<'a>, scheme: G2pScheme, eps: EpsSpec) -> Self {
+    fn new(
+        grid: &'a MacGrid,
+        new: FacePair<'a>,
+        delta: FacePair<'a>,
+        scheme: G2pScheme,
+        eps: EpsSpec,
+    ) -> Self {
         Ctx {
             un: Comp::u(grid, new.u, Ghost::Mirror),
             vn: Comp::v(grid, new.v, Ghost::Mirror),
@@ -577,8 +648,16 @@ impl<'a> Ctx<'a> {
     #[inline]
     fn wrap(&self, x: f64, y: f64) -> (f64, f64) {
         let g = self.grid;
-        let x = if g.periodic_x() { x.rem_euclid(g.width) } else { x.clamp(0.0, g.width) };
-        let y = if g.periodic_y() { y.rem_euclid(g.height) } else { y.clamp(0.0, g.height) };
+        let x = if g.periodic_x() {
+            x.rem_euclid(g.width)
+        } else {
+            x.clamp(0.0, g.width)
+        };
+        let y = if g.periodic_y() {
+            y.rem_euclid(g.height)
+        } else {
+            y.clamp(0.0, g.height)
+        };
         (x, y)
     }
 
@@ -615,7 +694,10 @@ impl<'a> Ctx<'a> {
         let mut nv = [0.0; 2];
         let mut dv = [0.0; 2];
         let mut info = G2pInfo::default();
-        for (k, (cn, cd)) in [(&self.un, &self.ud), (&self.vn, &self.vd)].into_iter().enumerate() {
+        for (k, (cn, cd)) in [(&self.un, &self.ud), (&self.vn, &self.vd)]
+            .into_iter()
+            .enumerate()
+        {
             let l = cn.locate(x, y);
             let ch = choose(cn, &l, scalar, self.rule);
             nv[k] = eval::<false>(cn, &l, scalar, &ch)[0];
@@ -641,7 +723,14 @@ impl<'a> Ctx<'a> {
         } else {
             [0.0; 2]
         };
-        (n, d, G2pInfo { stencils: 1, fallbacks: u64::from(fallback) })
+        (
+            n,
+            d,
+            G2pInfo {
+                stencils: 1,
+                fallbacks: u64::from(fallback),
+            },
+        )
     }
 
     /// Analytic divergence of the scheme's interpolant of `new` at `(x, y)` (inside the domain).
@@ -657,7 +746,9 @@ impl<'a> Ctx<'a> {
                 let l = pressure_cell(g, x, y);
                 let (eps, _) = divfree_eps(g, &self.un, &self.vn, &l, self.rule);
                 let (cu, cv) = corners(&self.un, &self.vn, &l);
-                return DivFreeCell::physical(cu, cv, g.dx, g.dy).eval(l.xi, l.eta, eps).div();
+                return DivFreeCell::physical(cu, cv, g.dx, g.dy)
+                    .eval(l.xi, l.eta, eps)
+                    .div();
             }
             G2pScheme::MacLinear => {
                 let l = pressure_cell(g, x, y);
@@ -699,7 +790,12 @@ pub fn g2p(
     let pic = 1.0 - flip;
     let with_delta = flip > 0.0;
     let Particles { x, y, u, v, .. } = parts;
-    (x.par_iter(), y.par_iter(), u.par_iter_mut(), v.par_iter_mut())
+    (
+        x.par_iter(),
+        y.par_iter(),
+        u.par_iter_mut(),
+        v.par_iter_mut(),
+    )
         .into_par_iter()
         .with_min_len(1024)
         .map(|(&x, &y, u, v)| {
@@ -719,7 +815,14 @@ pub fn g2p(
 
 /// The scheme's interpolant of `new` (no-slip mirror ghosts) at one point: `[u, v]`.
 /// For tests, studies and probes; the eps rule as in [`g2p`].
-pub fn velocity_at(grid: &MacGrid, new: FacePair<'_>, x: f64, y: f64, scheme: G2pScheme, eps: EpsSpec) -> [f64; 2] {
+pub fn velocity_at(
+    grid: &MacGrid,
+    new: FacePair<'_>,
+    x: f64,
+    y: f64,
+    scheme: G2pScheme,
+    eps: EpsSpec,
+) -> [f64; 2] {
     let ctx = Ctx::new(grid, new, new, scheme, eps);
     ctx.sample(x, y, false).0
 }
@@ -746,4 +849,472 @@ pub fn max_divergence(grid: &MacGrid, new: FacePair<'_>, scheme: G2pScheme, eps:
             m
         })
         .reduce(|| 0.0, f64::max)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::particles::SplitMix64;
+    use crate::pressure::PressureSolver;
+    use crate::scene::{Boundary, Scene};
+
+    pub(crate) const ALL: [G2pScheme; 7] = [
+        G2pScheme::Bilinear,
+        G2pScheme::RbfMq,
+        G2pScheme::RbfBubble,
+        G2pScheme::AnisoBubble,
+        G2pScheme::Bicubic,
+        G2pScheme::Divfree,
+        G2pScheme::MacLinear,
+    ];
+
+    /// `box`: walls, lid speed `lid`; `channel`: periodic x, both walls moving at `lid`;
+    /// `periodic`: both directions.
+    pub(crate) fn grid(kind: &str, nx: usize, ny: usize, width: f64, lid: f64) -> MacGrid {
+        let mut s = Scene::default();
+        s.grid.nx = nx;
+        s.grid.ny = ny;
+        s.domain.width = width;
+        match kind {
+            "box" => {
+                s.boundaries.top = Boundary::Wall {
+                    velocity: [lid, 0.0],
+                }
+            }
+            "channel" => {
+                s.boundaries.left = Boundary::Periodic;
+                s.boundaries.right = Boundary::Periodic;
+                s.boundaries.top = Boundary::Wall {
+                    velocity: [lid, 0.0],
+                };
+                s.boundaries.bottom = Boundary::Wall {
+                    velocity: [lid, 0.0],
+                };
+            }
+            _ => {
+                s.boundaries.left = Boundary::Periodic;
+                s.boundaries.right = Boundary::Periodic;
+                s.boundaries.top = Boundary::Periodic;
+                s.boundaries.bottom = Boundary::Periodic;
+            }
+        }
+        MacGrid::from_scene(&s).expect("grid")
+    }
+
+    pub(crate) fn faces(
+        g: &MacGrid,
+        fu: impl Fn(f64, f64) -> f64,
+        fv: impl Fn(f64, f64) -> f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let mut u = vec![0.0; g.n_u()];
+        for j in 0..g.ny {
+            for i in 0..g.nux {
+                u[j * g.nux + i] = fu(i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
+            }
+        }
+        let mut v = vec![0.0; g.n_v()];
+        for j in 0..g.nvy {
+            for i in 0..g.nx {
+                v[j * g.nx + i] = fv((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
+            }
+        }
+        (u, v)
+    }
+
+    /// `n` particles uniformly in `[x0, x1] x [y0, y1]` (plus the 4 corners of that box).
+    pub(crate) fn cloud(n: usize, b: [f64; 4], seed: u64) -> Particles {
+        let mut r = SplitMix64(seed);
+        let mut p = Particles::default();
+        for (x, y) in [(b[0], b[1]), (b[2], b[1]), (b[2], b[3]), (b[0], b[3])] {
+            p.push(x, y, 0.0, 0.0);
+        }
+        for _ in 0..n {
+            let x = b[0] + (b[2] - b[0]) * r.next_f64();
+            let y = b[1] + (b[3] - b[1]) * r.next_f64();
+            p.push(x, y, 2.0 * r.next_f64() - 1.0, 2.0 * r.next_f64() - 1.0);
+        }
+        p
+    }
+
+    fn specs(s: G2pScheme) -> Vec<EpsSpec> {
+        match s {
+            G2pScheme::RbfMq => vec![EpsSpec::Optimum, EpsSpec::Fixed { value: 0.0 }],
+            G2pScheme::Divfree => vec![EpsSpec::Optimum, EpsSpec::Fixed { value: 0.0 }],
+            _ => vec![EpsSpec::Optimum],
+        }
+    }
+
+    /// Run g2p with PIC (flip 0) and pure FLIP (flip 1) and check against `exact` / `exact + delta`.
+    fn check_reproduction(
+        g: &MacGrid,
+        parts: &Particles,
+        schemes: &[G2pScheme],
+        fu: &dyn Fn(f64, f64) -> [f64; 2],
+        tol: f64,
+        what: &str,
+    ) {
+        let (u, v) = faces(g, |x, y| fu(x, y)[0], |x, y| fu(x, y)[1]);
+        // increment: another linear field of the same kind (only sampled with copy ghosts)
+        let (du, dv) = faces(
+            g,
+            |x, y| 0.5 * fu(x, y)[0] - 0.1,
+            |x, y| 0.5 * fu(x, y)[1] + 0.2,
+        );
+        let new = FacePair { u: &u, v: &v };
+        let delta = FacePair { u: &du, v: &dv };
+        for &s in schemes {
+            for eps in specs(s) {
+                let mut p = parts.clone();
+                g2p(g, &mut p, new, delta, 0.0, s, eps);
+                let mut q = parts.clone();
+                g2p(g, &mut q, new, delta, 1.0, s, eps);
+                for k in 0..p.len() {
+                    let e = fu(p.x[k], p.y[k]);
+                    let (x, y) = (p.x[k], p.y[k]);
+                    assert!(
+                        (p.u[k] - e[0]).abs() < tol && (p.v[k] - e[1]).abs() < tol,
+                        "{what} {s:?} {eps:?} PIC at ({x}, {y}): {} {} vs {e:?}",
+                        p.u[k],
+                        p.v[k]
+                    );
+                    let (eu, ev) = (parts.u[k] + 0.5 * e[0] - 0.1, parts.v[k] + 0.5 * e[1] + 0.2);
+                    assert!(
+                        (q.u[k] - eu).abs() < tol && (q.v[k] - ev).abs() < tol,
+                        "{what} {s:?} {eps:?} FLIP at ({x}, {y}): {} {} vs {eu} {ev}",
+                        q.u[k],
+                        q.v[k]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_scheme_reproduces_a_uniform_field() {
+        // periodic: any uniform field; channel: the walls move with the stream, so the mirror
+        // ghosts are uniform too (and the wall-normal v = 0 is odd-reflected).
+        let pg = grid("periodic", 12, 10, 1.3, 0.0);
+        let parts = cloud(400, [0.0, 0.0, pg.width, pg.height], 1);
+        check_reproduction(&pg, &parts, &ALL, &|_, _| [1.3, -0.7], 1e-12, "periodic");
+        let cg = grid("channel", 12, 10, 1.0, 1.5);
+        let parts = cloud(400, [0.0, 0.0, cg.width, cg.height], 2);
+        check_reproduction(&cg, &parts, &ALL, &|_, _| [1.5, 0.0], 1e-12, "channel");
+    }
+
+    #[test]
+    fn every_scheme_reproduces_a_linear_divergence_free_field() {
+        // u = a + b x + c y, v = d + e x - b y; points at least 3 cells away from the walls,
+        // so no ghost (which would impose the wall velocity) enters any stencil.
+        // `mac_linear` is constant along each component's tangential direction within a cell
+        // (first order there): it reproduces only the strain part u = a + b x, v = d - b y.
+        let f = |x: f64, y: f64| [0.7 + 0.3 * x - 0.4 * y, -0.2 + 0.5 * x - 0.3 * y];
+        let strain = |x: f64, y: f64| [0.7 + 0.3 * x, -0.2 - 0.3 * y];
+        for (nx, ny, w) in [(16, 16, 1.0), (20, 12, 1.6)] {
+            let g = grid("box", nx, ny, w, 0.0);
+            let (mx, my) = (3.0 * g.dx, 3.0 * g.dy);
+            let parts = cloud(400, [mx, my, g.width - mx, g.height - my], 3);
+            check_reproduction(&g, &parts, &ALL[..6], &f, 1e-12, "box");
+            check_reproduction(&g, &parts, &ALL, &strain, 1e-12, "box strain");
+        }
+    }
+
+    fn random_faces(g: &MacGrid, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut r = SplitMix64(seed);
+        let mut u: Vec<f64> = (0..g.n_u()).map(|_| 2.0 * r.next_f64() - 1.0).collect();
+        let mut v: Vec<f64> = (0..g.n_v()).map(|_| 2.0 * r.next_f64() - 1.0).collect();
+        for j in 0..g.ny {
+            for i in 0..g.nux {
+                if g.u_face_on_wall(i) {
+                    u[j * g.nux + i] = 0.0;
+                }
+            }
+        }
+        for j in 0..g.nvy {
+            if g.v_face_on_wall(j) {
+                v[j * g.nx..(j + 1) * g.nx]
+                    .iter_mut()
+                    .for_each(|x| *x = 0.0);
+            }
+        }
+        (u, v)
+    }
+
+    #[test]
+    fn rbf_mq_at_eps_zero_is_bilinear_with_the_same_blend() {
+        for (kind, lid) in [("box", 1.0), ("channel", 0.4), ("periodic", 0.0)] {
+            let g = grid(kind, 10, 8, 1.2, lid);
+            let (u, v) = random_faces(&g, 11);
+            let (du, dv) = random_faces(&g, 12);
+            let new = FacePair { u: &u, v: &v };
+            let delta = FacePair { u: &du, v: &dv };
+            let parts = cloud(2000, [0.0, 0.0, g.width, g.height], 13);
+            for flip in [0.0, 0.95, 1.0] {
+                let mut a = parts.clone();
+                g2p_bilinear::g2p(&g, &mut a, new, delta, flip);
+                let mut b = parts.clone();
+                let info = g2p(
+                    &g,
+                    &mut b,
+                    new,
+                    delta,
+                    flip,
+                    G2pScheme::RbfMq,
+                    EpsSpec::Fixed { value: 0.0 },
+                );
+                assert_eq!(
+                    info,
+                    G2pInfo {
+                        stencils: 2 * parts.len() as u64,
+                        fallbacks: 0
+                    }
+                );
+                let mut c = parts.clone();
+                let none = g2p(
+                    &g,
+                    &mut c,
+                    new,
+                    delta,
+                    flip,
+                    G2pScheme::Bilinear,
+                    EpsSpec::Optimum,
+                );
+                assert_eq!(none.fallback_fraction(), None);
+                let mut m: f64 = 0.0;
+                for k in 0..parts.len() {
+                    m = m.max((a.u[k] - b.u[k]).abs()).max((a.v[k] - b.v[k]).abs());
+                    assert!(a.u[k] == c.u[k] && a.v[k] == c.v[k]);
+                }
+                assert!(m < 1e-14, "{kind} flip {flip}: {m}");
+            }
+            // `exact` has no value to be exact to in G2P: eps = 0 everywhere, all counted
+            let mut e = parts.clone();
+            let info = g2p(
+                &g,
+                &mut e,
+                new,
+                delta,
+                0.5,
+                G2pScheme::RbfMq,
+                EpsSpec::Exact,
+            );
+            assert_eq!(info.fallback_fraction(), Some(1.0));
+        }
+    }
+
+    #[test]
+    fn ring_outside_the_domain_falls_back() {
+        // 2 x 2 box: no u-row or v-column can centre a ring of real nodes in y resp. x
+        let g = grid("box", 2, 2, 1.0, 0.0);
+        let (u, v) = faces(&g, |x, y| 1.0 + x * y, |x, y| 1.0 + x - y * y);
+        let new = FacePair { u: &u, v: &v };
+        let mut p = cloud(100, [0.0, 0.0, 1.0, 1.0], 5);
+        let n = p.len() as u64;
+        let info = g2p(
+            &g,
+            &mut p,
+            new,
+            new,
+            0.0,
+            G2pScheme::RbfMq,
+            EpsSpec::Optimum,
+        );
+        assert_eq!(
+            info,
+            G2pInfo {
+                stencils: 2 * n,
+                fallbacks: 2 * n
+            }
+        );
+        let info = g2p(
+            &g,
+            &mut p,
+            new,
+            new,
+            0.0,
+            G2pScheme::RbfBubble,
+            EpsSpec::Optimum,
+        );
+        assert_eq!(
+            info,
+            G2pInfo {
+                stencils: 2 * n,
+                fallbacks: 2 * n
+            }
+        );
+        // divfree: the corner ring of the centre corner (1, 1) is all real
+        let info = g2p(
+            &g,
+            &mut p,
+            new,
+            new,
+            0.0,
+            G2pScheme::Divfree,
+            EpsSpec::Optimum,
+        );
+        assert_eq!(info.stencils, n);
+        assert!(p.u.iter().chain(&p.v).all(|x| x.is_finite()));
+    }
+
+    /// A discretely divergence-free MAC field: a random field projected by the solver.
+    pub(crate) fn projected(g: &MacGrid, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let (mut u, mut v) = random_faces(g, seed);
+        let mut p = vec![0.0; g.n_cells()];
+        let mut solver = PressureSolver::new(g).expect("solver");
+        solver.project(g, &mut u, &mut v, &mut p, 1.0, 1.0);
+        (u, v)
+    }
+
+    #[test]
+    fn divergence_free_schemes_on_a_projected_field() {
+        for (kind, nx, ny, w) in [
+            ("box", 24, 20, 1.0),
+            ("periodic", 16, 16, 1.0),
+            ("box", 20, 12, 1.5),
+        ] {
+            let g = grid(kind, nx, ny, w, 1.0);
+            let (u, v) = projected(&g, 7);
+            let new = FacePair { u: &u, v: &v };
+            let scale = u.iter().chain(&v).fold(0.0f64, |m, x| m.max(x.abs())) / g.h();
+            let disc = g.max_divergence(&u, &v) / scale;
+            assert!(disc < 1e-12, "discrete {disc}");
+            let rel = |s, e| max_divergence(&g, new, s, e) / scale;
+            let bil = rel(G2pScheme::Bilinear, EpsSpec::Optimum);
+            let mac = rel(G2pScheme::MacLinear, EpsSpec::Optimum);
+            let dfo = rel(G2pScheme::Divfree, EpsSpec::Optimum);
+            let df0 = rel(G2pScheme::Divfree, EpsSpec::Fixed { value: 0.0 });
+            let dff = rel(G2pScheme::Divfree, EpsSpec::Fixed { value: 0.01 });
+            eprintln!(
+                "{kind} {nx}x{ny}: relative max div: bilinear {bil:.3e}, mac_linear {mac:.3e}, divfree optimum {dfo:.3e}, \
+                 flat {df0:.3e}, eps 0.01 {dff:.3e}; bilinear/divfree = {:.2e}",
+                bil / dfo.max(f64::MIN_POSITIVE)
+            );
+            for d in [mac, dfo, df0, dff] {
+                assert!(d <= 1e-12, "{d}");
+            }
+            assert!(bil > 1e-2, "{bil}");
+            for s in [
+                G2pScheme::RbfMq,
+                G2pScheme::RbfBubble,
+                G2pScheme::AnisoBubble,
+                G2pScheme::Bicubic,
+            ] {
+                let d = rel(s, EpsSpec::Optimum);
+                assert!(d.is_finite() && d > 1e-3, "{s:?} {d}");
+            }
+        }
+    }
+
+    /// Analytic gradients used by `max_divergence` agree with finite differences of the
+    /// sampled field (also checks the component grids' local coordinates).
+    #[test]
+    fn divergence_matches_finite_differences() {
+        let g = grid("box", 12, 10, 1.2, 1.0);
+        let (u, v) = faces(
+            &g,
+            |x, y| (3.0 * x).sin() * (2.0 * y).cos() + 1.2,
+            |x, y| (x * y).cos() - 0.5,
+        );
+        let new = FacePair { u: &u, v: &v };
+        let mut r = SplitMix64(9);
+        for s in ALL {
+            let ctx = Ctx::new(&g, new, new, s, EpsSpec::Optimum);
+            for _ in 0..200 {
+                let (x, y) = (0.05 + 1.1 * r.next_f64(), 0.05 + 0.9 * r.next_f64());
+                let h = 1e-6;
+                let fd = (ctx.sample(x + h, y, false).0[0] - ctx.sample(x - h, y, false).0[0])
+                    / (2.0 * h)
+                    + (ctx.sample(x, y + h, false).0[1] - ctx.sample(x, y - h, false).0[1])
+                        / (2.0 * h);
+                let an = ctx.divergence(x, y);
+                // skip points within h of a cell edge of either component grid or a ring switch
+                if (an - fd).abs() > 1e-5 * (1.0 + an.abs()) {
+                    let near_edge = |p: f64, h0: f64| {
+                        let f = p / h0;
+                        (f - f.round()).abs() < 1e-4 || (f - 0.5 - (f - 0.5).round()).abs() < 1e-4
+                    };
+                    assert!(
+                        near_edge(x, g.dx) || near_edge(y, g.dy),
+                        "{s:?} ({x},{y}): {an} vs {fd}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Accuracy on a smooth field, RMS over random points (printed; orderings asserted where
+    /// the theory is unambiguous).
+    #[test]
+    fn smooth_field_accuracy() {
+        let tau = std::f64::consts::TAU;
+        let fu = move |x: f64, y: f64| 1.0 + (tau * x).sin() * (tau * y).cos();
+        let fv = move |x: f64, y: f64| 0.5 - (tau * x).cos() * (tau * y).sin();
+        let g = grid("periodic", 32, 32, 1.0, 0.0);
+        let (u, v) = faces(&g, fu, fv);
+        let new = FacePair { u: &u, v: &v };
+        let parts = cloud(4000, [0.0, 0.0, 1.0, 1.0], 21);
+        let mut err = Vec::new();
+        for s in ALL {
+            let mut se = 0.0;
+            for k in 0..parts.len() {
+                let (x, y) = (parts.x[k], parts.y[k]);
+                let w = velocity_at(&g, new, x, y, s, EpsSpec::Optimum);
+                se += (w[0] - fu(x, y)).powi(2) + (w[1] - fv(x, y)).powi(2);
+            }
+            err.push((se / (2 * parts.len()) as f64).sqrt());
+        }
+        eprintln!("Taylor-Green + (1, 0.5), 32^2 periodic, RMS error per component:");
+        for (s, e) in ALL.iter().zip(&err) {
+            eprintln!("  {s:?}: {e:.3e} ({:.2}x bilinear)", e / err[0]);
+        }
+        assert!(err[4] < 0.1 * err[0], "bicubic");
+        // cubic corner reconstruction (module docs): the report's ~7x over bilinear
+        assert!(err[5] < 0.25 * err[0], "divfree");
+        assert!(err[3] < 0.5 * err[0], "aniso");
+        assert!(err.iter().all(|e| e.is_finite()));
+    }
+
+    /// Cost per particle relative to bilinear; run with
+    /// `cargo test -p mlemp-core g2p_cost -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing; prints a table"]
+    fn g2p_cost() {
+        use std::time::Instant;
+        let g = grid("box", 64, 64, 1.0, 1.0);
+        let (u, v) = projected(&g, 3);
+        let (du, dv) = random_faces(&g, 4);
+        let new = FacePair { u: &u, v: &v };
+        let delta = FacePair { u: &du, v: &dv };
+        let mut r = SplitMix64(17);
+        let mut parts = Particles::seed_lattice(&g, 2, 0.5, None, [0.0, 0.0], &mut r);
+        parts.sort_by_cell(&g);
+        let n = parts.len();
+        let time = |s: G2pScheme| -> f64 {
+            let mut t = Vec::new();
+            let mut p = parts.clone();
+            for _ in 0..31 {
+                let t0 = Instant::now();
+                std::hint::black_box(g2p(&g, &mut p, new, delta, 0.95, s, EpsSpec::Optimum));
+                t.push(t0.elapsed().as_secs_f64());
+            }
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2] / n as f64 * 1e9
+        };
+        for threads in [1usize, 0] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| {
+                let base = time(G2pScheme::Bilinear);
+                eprintln!(
+                    "{n} particles, 64^2 box, flip 0.95, threads {}:",
+                    rayon::current_num_threads()
+                );
+                for s in ALL {
+                    let t = time(s);
+                    eprintln!("  {s:?}: {t:.1} ns/particle ({:.2}x bilinear)", t / base);
+                }
+            });
+        }
+    }
 }

@@ -35,7 +35,13 @@ use rayon::prelude::*;
 /// Candidate cells along an axis: `c + lo ..= c + hi` restricted to the grid, wrapped when
 /// periodic, with the coordinate shift (L) of the image (as in `p2g_kernel`).
 #[inline]
-fn neighbours(c: isize, lo: isize, hi: isize, n: usize, period: Option<f64>) -> impl Iterator<Item = (usize, f64)> {
+fn neighbours(
+    c: isize,
+    lo: isize,
+    hi: isize,
+    n: usize,
+    period: Option<f64>,
+) -> impl Iterator<Item = (usize, f64)> {
     (c + lo..=c + hi).filter_map(move |k| {
         if (0..n as isize).contains(&k) {
             Some((k as usize, 0.0))
@@ -117,7 +123,13 @@ impl Face {
 /// support, faces attempted (all non-wall faces), faces that used the kernel value or stayed
 /// empty.
 pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (usize, u64, u64) {
-    let params = FlatLimitParams::default();
+    // eps = 0: only P0 is needed (exact from the leading Toeplitz blocks for any K), and the
+    // radius check is skipped at eps = 0, so no positive-order terms are expanded (the solve
+    // shrinks from 8 to 5 blocks of 4 for pole order 2: about 3x cheaper).
+    let params = FlatLimitParams {
+        terms: 0,
+        ..FlatLimitParams::default()
+    };
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny) = (grid.nx, grid.ny);
     let px = grid.periodic_x().then_some(grid.width);
@@ -161,7 +173,11 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
                 if let Some((cj, off, uw)) = mirror {
                     for (ci, sx) in neighbours(i as isize, -1, 0, nx, px) {
                         for p in parts.in_cell(cj * nx + ci) {
-                            face.add(parts.x[p] + sx - xf, off - parts.y[p] - yf, 2.0 * uw - parts.u[p]);
+                            face.add(
+                                parts.x[p] + sx - xf,
+                                off - parts.y[p] - yf,
+                                2.0 * uw - parts.u[p],
+                            );
                         }
                     }
                 }
@@ -205,7 +221,11 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
                 if let Some((ci, off, vw)) = mirror {
                     for (cj, sy) in neighbours(j as isize, -1, 0, ny, py) {
                         for p in parts.in_cell(cj * nx + ci) {
-                            face.add(off - parts.x[p] - xf, parts.y[p] + sy - yf, 2.0 * vw - parts.v[p]);
+                            face.add(
+                                off - parts.x[p] - xf,
+                                parts.y[p] + sy - yf,
+                                2.0 * vw - parts.v[p],
+                            );
                         }
                     }
                 }
@@ -220,4 +240,203 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
         .reduce(|| (0, 0, 0), add3);
     let t = add3(su, sv);
     (t.0, t.1, t.2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::particles::SplitMix64;
+    use crate::transfer::g2p_interp::tests::{faces, grid};
+
+    fn lattice(
+        g: &MacGrid,
+        k: usize,
+        jitter: f64,
+        seed: u64,
+        f: impl Fn(f64, f64) -> [f64; 2],
+    ) -> Particles {
+        let mut r = SplitMix64(seed);
+        let mut p = Particles::seed_lattice(g, k, jitter, None, [0.0, 0.0], &mut r);
+        for q in 0..p.len() {
+            [p.u[q], p.v[q]] = f(p.x[q], p.y[q]);
+        }
+        p.sort_by_cell(g);
+        p
+    }
+
+    fn non_wall_faces(g: &MacGrid) -> u64 {
+        let nu = (0..g.nux).filter(|&i| !g.u_face_on_wall(i)).count() * g.ny;
+        let nv = (0..g.nvy).filter(|&j| !g.v_face_on_wall(j)).count() * g.nx;
+        (nu + nv) as u64
+    }
+
+    #[test]
+    fn reproduces_a_uniform_field() {
+        for (kind, vel) in [("periodic", [1.3, -0.7]), ("channel", [1.5, 0.0])] {
+            let g = grid(kind, 12, 10, 1.2, vel[0]);
+            for (k, jitter) in [(2, 0.9), (3, 0.5), (1, 1.0)] {
+                let p = lattice(&g, k, jitter, 7, |_, _| vel);
+                let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+                let (empty, stencils, fallbacks) = p2g(&g, &p, &mut u, &mut v);
+                assert_eq!(empty, 0);
+                assert_eq!(stencils, non_wall_faces(&g));
+                eprintln!(
+                    "{kind} {k}x{k} jitter {jitter}: fallback fraction {:.3}",
+                    fallbacks as f64 / stencils as f64
+                );
+                for j in 0..g.ny {
+                    for i in 0..g.nux {
+                        let e = if g.u_face_on_wall(i) { 0.0 } else { vel[0] };
+                        assert!(
+                            (u[j * g.nux + i] - e).abs() < 1e-12,
+                            "{kind} u({i},{j}) {}",
+                            u[j * g.nux + i]
+                        );
+                    }
+                }
+                for j in 0..g.nvy {
+                    for i in 0..g.nx {
+                        let e = if g.v_face_on_wall(j) { 0.0 } else { vel[1] };
+                        assert!((v[j * g.nx + i] - e).abs() < 1e-12, "{kind} v({i},{j})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// Away from walls every face that did not fall back reproduces a linear field exactly
+    /// (the kernel average does not, so the count is a real check).
+    #[test]
+    fn reproduces_linear_fields_where_it_does_not_fall_back() {
+        let g = grid("box", 12, 12, 1.0, 0.0);
+        let f = |x: f64, y: f64| [0.3 + x - 2.0 * y, -0.5 + 0.7 * x + 0.2 * y];
+        let p = lattice(&g, 2, 0.8, 3, f);
+        let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+        let (_, stencils, fallbacks) = p2g(&g, &p, &mut u, &mut v);
+        let (eu, ev) = faces(&g, |x, y| f(x, y)[0], |x, y| f(x, y)[1]);
+        let mut interior = 0u64;
+        let mut exact = 0u64;
+        for j in 1..g.ny - 1 {
+            for i in 1..g.nux - 1 {
+                interior += 1;
+                exact += u64::from((u[j * g.nux + i] - eu[j * g.nux + i]).abs() < 1e-11);
+            }
+        }
+        for j in 1..g.nvy - 1 {
+            for i in 1..g.nx - 1 {
+                interior += 1;
+                exact += u64::from((v[j * g.nx + i] - ev[j * g.nx + i]).abs() < 1e-11);
+            }
+        }
+        eprintln!(
+            "linear: {exact}/{interior} interior faces exact, {fallbacks}/{stencils} fallbacks"
+        );
+        assert!(
+            exact + fallbacks >= interior,
+            "{exact} + {fallbacks} < {interior}"
+        );
+        assert!(exact > interior / 2);
+    }
+
+    /// Random clouds (uniform, clustered, on walls and faces, duplicated, sparse, empty) on
+    /// random small grids: every face value finite, counts consistent.
+    #[test]
+    fn random_clouds_never_give_non_finite_values() {
+        let mut r = SplitMix64(99);
+        let mut total = (0u64, 0u64);
+        for case in 0..300 {
+            let kind = ["box", "channel", "periodic"][case % 3];
+            let (nx, ny) = (
+                2 + (r.next_u64() % 7) as usize,
+                2 + (r.next_u64() % 7) as usize,
+            );
+            let g = grid(
+                kind,
+                nx,
+                ny,
+                0.5 + 2.0 * r.next_f64(),
+                2.0 * r.next_f64() - 1.0,
+            );
+            let mut p = Particles::default();
+            let n = (r.next_u64() % (6 * (nx * ny) as u64)) as usize;
+            let mode = r.next_u64() % 4;
+            for _ in 0..n {
+                let (mut x, mut y) = (r.next_f64() * g.width, r.next_f64() * g.height);
+                match mode {
+                    // clustered in a tiny patch
+                    1 => {
+                        (x, y) = (
+                            0.3 * g.width + 1e-9 * r.next_f64(),
+                            0.6 * g.height + 1e-9 * r.next_f64(),
+                        )
+                    }
+                    // snapped to face positions / walls
+                    2 => {
+                        x = (x / g.dx * 2.0).round() * 0.5 * g.dx;
+                        y = (y / g.dy * 2.0).round() * 0.5 * g.dy;
+                        x = x.min(g.width * (1.0 - 1e-15));
+                        y = y.min(g.height * (1.0 - 1e-15));
+                    }
+                    _ => {}
+                }
+                let s = if mode == 3 { 1e3 } else { 1.0 };
+                p.push(
+                    x,
+                    y,
+                    s * (2.0 * r.next_f64() - 1.0),
+                    s * (2.0 * r.next_f64() - 1.0),
+                );
+                if mode == 2 && r.next_u64() % 3 == 0 {
+                    p.push(x, y, 2.0 * r.next_f64() - 1.0, 0.0); // exact duplicate position
+                }
+            }
+            p.sort_by_cell(&g);
+            let (mut u, mut v) = (vec![0.25; g.n_u()], vec![-0.25; g.n_v()]);
+            let (empty, stencils, fallbacks) = p2g(&g, &p, &mut u, &mut v);
+            assert!(u.iter().chain(&v).all(|x| x.is_finite()), "case {case}");
+            assert_eq!(stencils, non_wall_faces(&g));
+            assert!(empty as u64 <= fallbacks && fallbacks <= stencils);
+            total = (total.0 + stencils, total.1 + fallbacks);
+        }
+        eprintln!(
+            "random clouds: {} fallbacks of {} stencils",
+            total.1, total.0
+        );
+    }
+
+    /// Cost of one P2G against the kernel scheme; `-- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing; prints a line"]
+    fn p2g_cost() {
+        use std::time::Instant;
+        let g = grid("box", 64, 64, 1.0, 1.0);
+        let p = lattice(&g, 2, 0.5, 1, |x, y| [(3.0 * y).sin(), x * y]);
+        let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+        let mut ws = crate::transfer::p2g_kernel::P2gWorkspace::default();
+        let med = |f: &mut dyn FnMut()| {
+            let mut t: Vec<f64> = (0..11)
+                .map(|_| {
+                    let t0 = Instant::now();
+                    f();
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[5]
+        };
+        let tk = med(&mut || {
+            crate::transfer::p2g_kernel::p2g(&g, &p, &mut u, &mut v, &mut ws);
+        });
+        let mut info = (0, 0, 0);
+        let tr = med(&mut || info = p2g(&g, &p, &mut u, &mut v));
+        eprintln!(
+            "{} particles, 64^2 box: kernel {:.2} ms, rbf_mq {:.2} ms ({:.1}x), fallbacks {}/{}",
+            p.len(),
+            tk * 1e3,
+            tr * 1e3,
+            tr / tk,
+            info.2,
+            info.1
+        );
+    }
 }
