@@ -1,6 +1,7 @@
 //! mlemp-client: run scenes locally, validate them (and, later, submit them to a server).
 
 mod bench;
+mod interp_study;
 mod run;
 mod rundir;
 
@@ -26,6 +27,8 @@ enum Command {
     Run(run::RunArgs),
     /// Time a scene to its stop criterion (median of repeated runs, CPU seconds) beside its error.
     Bench(bench::BenchArgs),
+    /// The seed's interpolation study: L2 error, observed order and fallback fraction per scheme.
+    InterpStudy(interp_study::InterpStudyArgs),
     /// Check a scene and print every error with its JSON pointer.
     Validate {
         /// Scene file (JSON).
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Bench(args) => bench::bench(&args),
+        Command::InterpStudy(args) => interp_study::run(&args),
         Command::Validate { scene, set } => match run::load_scene(&scene, &set) {
             Ok(s) => {
                 println!("{}: ok ({}x{} cells, {} particles per cell)", scene.display(), s.grid.nx, s.grid.ny, s.particles.per_cell);
