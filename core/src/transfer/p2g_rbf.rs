@@ -386,7 +386,7 @@ mod tests {
                     s * (2.0 * r.next_f64() - 1.0),
                     s * (2.0 * r.next_f64() - 1.0),
                 );
-                if mode == 2 && r.next_u64() % 3 == 0 {
+                if mode == 2 && r.next_u64().is_multiple_of(3) {
                     p.push(x, y, 2.0 * r.next_f64() - 1.0, 0.0); // exact duplicate position
                 }
             }
