@@ -12,11 +12,11 @@
 //! Workspaces are allocated once (in [`Workspace::new`]) and reused.
 
 use crate::diagnostics::{Diagnostics, Reason};
-use crate::grid::{Ghost, MacGrid};
-use crate::scene::{G2pScheme, P2gScheme, ViscousScheme};
+use crate::grid::MacGrid;
+use crate::scene::{P2gScheme, ViscousScheme};
 use crate::simulation::{Simulation, StepError};
 use crate::transfer::g2p_bilinear::{self, FacePair};
-use crate::transfer::p2g_kernel;
+use crate::transfer::{g2p_interp, p2g_kernel, p2g_rbf};
 use crate::viscous;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -118,35 +118,15 @@ impl Simulation {
             .sqrt()
     }
 
-    /// max |div| of the bilinear G2P interpolant of the grid field, sampled at the four points
-    /// (+-1/4, +-1/4) of every fluid cell, 1/T.
+    /// max |div| of the G2P interpolant (the scene's scheme) of the grid field, sampled at the
+    /// four points (+-1/4, +-1/4) of every fluid cell, 1/T.
     pub fn particle_divergence(&self) -> f64 {
-        let g = &self.grid;
-        let (dx, dy) = (g.dx, g.dy);
-        let (hx, hy) = (1e-3 * dx, 1e-3 * dy);
-        (0..g.ny)
-            .into_par_iter()
-            .map(|j| {
-                let mut m: f64 = 0.0;
-                for i in 0..g.nx {
-                    if g.solid[j * g.nx + i] {
-                        continue;
-                    }
-                    for (a, b) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
-                        let x = (i as f64 + a) * dx;
-                        let y = (j as f64 + b) * dy;
-                        let dudx = (g.sample_u(&self.u, x + hx, y, Ghost::Mirror)
-                            - g.sample_u(&self.u, x - hx, y, Ghost::Mirror))
-                            / (2.0 * hx);
-                        let dvdy = (g.sample_v(&self.v, x, y + hy, Ghost::Mirror)
-                            - g.sample_v(&self.v, x, y - hy, Ghost::Mirror))
-                            / (2.0 * hy);
-                        m = m.max((dudx + dvdy).abs());
-                    }
-                }
-                m
-            })
-            .reduce(|| 0.0, f64::max)
+        g2p_interp::max_divergence(
+            &self.grid,
+            FacePair { u: &self.u, v: &self.v },
+            self.scene.schemes.g2p,
+            self.scene.schemes.eps,
+        )
     }
 
     /// One step; `full` also computes the particle-divergence diagnostic.
@@ -168,6 +148,7 @@ impl Simulation {
         ms_viscous += ms(t0);
 
         // 2. P2G (previous field kept on empty faces)
+        let mut p2g_info: Option<(u64, u64)> = None;
         let t0 = Instant::now();
         self.ws.u_p2g.copy_from_slice(&self.u);
         self.ws.v_p2g.copy_from_slice(&self.v);
@@ -176,11 +157,9 @@ impl Simulation {
                 p2g_kernel::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g, &mut self.ws.p2g);
             }
             P2gScheme::RbfMq => {
-                return Err(StepError {
-                    step: step_no,
-                    reason: Reason::Unsupported,
-                    message: "p2g scheme `rbf_mq` is not available in this build".into(),
-                });
+                let (_, stencils, fallbacks) =
+                    p2g_rbf::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g);
+                p2g_info = Some((stencils, fallbacks));
             }
         }
         let ms_p2g = ms(t0);
@@ -232,22 +211,19 @@ impl Simulation {
         for (d, (n, o)) in self.ws.dv.iter_mut().zip(self.ws.v_new.iter().zip(&self.ws.v_p2g)) {
             *d = n - o;
         }
-        match schemes.g2p {
-            G2pScheme::Bilinear => g2p_bilinear::g2p(
-                &self.grid,
-                &mut self.parts,
-                FacePair { u: &self.ws.u_new, v: &self.ws.v_new },
-                FacePair { u: &self.ws.du, v: &self.ws.dv },
-                schemes.flip,
-            ),
-            other => {
-                return Err(StepError {
-                    step: step_no,
-                    reason: Reason::Unsupported,
-                    message: format!("g2p scheme `{other:?}` is not available in this build"),
-                });
-            }
-        }
+        let g2p_info = g2p_interp::g2p(
+            &self.grid,
+            &mut self.parts,
+            FacePair { u: &self.ws.u_new, v: &self.ws.v_new },
+            FacePair { u: &self.ws.du, v: &self.ws.dv },
+            schemes.flip,
+            schemes.g2p,
+            schemes.eps,
+        );
+        // eps fallback fraction over the stencils that apply an eps/ring rule (G2P and P2G)
+        let (st, fb) = p2g_info.unwrap_or((0, 0));
+        let eps_fallback_fraction = (g2p_info.stencils + st > 0)
+            .then(|| (g2p_info.fallbacks + fb) as f64 / (g2p_info.stencils + st) as f64);
         let ms_g2p = ms(t0);
 
         // steady residual and swap in the new field
@@ -297,7 +273,7 @@ impl Simulation {
             cfl,
             particles: self.parts.len() as u64,
             empty_cells: empty_cells as u64,
-            eps_fallback_fraction: None,
+            eps_fallback_fraction,
             ms_viscous,
             ms_p2g,
             ms_pressure,
