@@ -1,0 +1,96 @@
+//! Server configuration: command-line flags, each also read from an `MLEMP_*` variable.
+
+use clap::Parser;
+use std::path::PathBuf;
+
+/// mlemp job service.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "mlemp-server",
+    version,
+    about = "mlemp job service: submit scenes, stream diagnostics, fetch fields"
+)]
+pub struct Config {
+    /// Address to listen on.
+    #[arg(long, env = "MLEMP_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: String,
+    /// Data directory of the embedded store. Default: $XDG_DATA_HOME/mlemp or ~/.local/share/mlemp.
+    #[arg(long, env = "MLEMP_DATA_DIR")]
+    pub data_dir: Option<PathBuf>,
+    /// Bearer token required on every route except /healthz, /openapi.json and /docs.
+    #[arg(long, env = "MLEMP_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
+    /// Queued jobs accepted before submissions are refused with 429.
+    #[arg(long, env = "MLEMP_MAX_QUEUE", default_value_t = 64)]
+    pub max_queue: usize,
+    /// Jobs run at once.
+    #[arg(long, env = "MLEMP_WORKERS", default_value_t = 1)]
+    pub workers: usize,
+    /// Solver threads per running job. Default: available cores / workers.
+    #[arg(long, env = "MLEMP_THREADS")]
+    pub threads: Option<usize>,
+    /// Checkpoint running jobs every this many steps (0: never).
+    #[arg(long, env = "MLEMP_CHECKPOINT_EVERY", default_value_t = 200)]
+    pub checkpoint_every: u64,
+    /// Largest accepted request body, bytes.
+    #[arg(long, env = "MLEMP_MAX_BODY_BYTES", default_value_t = 1 << 20)]
+    pub max_body_bytes: usize,
+    /// Largest accepted grid, cells (nx * ny).
+    #[arg(long, env = "MLEMP_MAX_CELLS", default_value_t = 1 << 20)]
+    pub max_cells: u64,
+    /// Largest accepted initial particle count (cells * per_cell).
+    #[arg(long, env = "MLEMP_MAX_PARTICLES", default_value_t = 16 << 20)]
+    pub max_particles: u64,
+    /// Largest accepted `stop.max_steps`.
+    #[arg(long, env = "MLEMP_MAX_STEPS", default_value_t = 10_000_000)]
+    pub max_steps: u64,
+    /// Allowed CORS origins, comma-separated (`*` for any). Default: none (no CORS headers).
+    #[arg(long, env = "MLEMP_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Print the OpenAPI document and exit.
+    #[arg(long)]
+    pub print_openapi: bool,
+}
+
+impl Config {
+    /// Defaults (as with no flags and no environment) on `data_dir`: for tests and embedding.
+    pub fn with_data_dir(data_dir: impl Into<PathBuf>) -> Config {
+        Config {
+            bind: "127.0.0.1:0".into(),
+            data_dir: Some(data_dir.into()),
+            token: None,
+            max_queue: 64,
+            workers: 1,
+            threads: None,
+            checkpoint_every: 200,
+            max_body_bytes: 1 << 20,
+            max_cells: 1 << 20,
+            max_particles: 16 << 20,
+            max_steps: 10_000_000,
+            cors_origins: Vec::new(),
+            print_openapi: false,
+        }
+    }
+
+    /// The data directory in use.
+    pub fn data_dir(&self) -> PathBuf {
+        if let Some(d) = &self.data_dir {
+            return d.clone();
+        }
+        if let Some(x) = std::env::var_os("XDG_DATA_HOME").filter(|x| !x.is_empty()) {
+            return PathBuf::from(x).join("mlemp");
+        }
+        if let Some(h) = std::env::var_os("HOME").filter(|h| !h.is_empty()) {
+            return PathBuf::from(h).join(".local/share/mlemp");
+        }
+        PathBuf::from("mlemp-data")
+    }
+
+    /// Solver threads per job.
+    pub fn threads(&self) -> usize {
+        self.threads.unwrap_or_else(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / self.workers.max(1)).max(1)
+        })
+    }
+}

@@ -1,0 +1,135 @@
+//! mlemp-server: the job service (DESIGN section 6). `main.rs` only parses the configuration;
+//! [`start`] builds and runs the app, so tests run it on 127.0.0.1:0.
+//!
+//! Modules: `app` (router + state + OpenAPI), `routes/` (one file per resource), `jobs/`
+//! (queue, workers on rayon, state machine), `store/` (durable storage behind a trait),
+//! `error` (the one problem+json error type). Depends on `mlemp-core`'s public API only.
+
+pub mod app;
+pub mod config;
+pub mod error;
+pub mod jobs;
+pub mod routes;
+pub mod store;
+pub mod time;
+
+pub use app::openapi;
+pub use config::Config;
+
+use jobs::{JobConfig, JobManager};
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+/// Why the server could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("{0}")]
+    Store(#[from] store::StoreError),
+    #[error("cannot listen on {addr}: {err}")]
+    Bind { addr: String, err: std::io::Error },
+}
+
+/// A running server.
+pub struct Server {
+    /// The address it listens on (the real port when bound to port 0).
+    pub addr: SocketAddr,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    task: tokio::task::JoinHandle<std::io::Result<()>>,
+}
+
+impl Server {
+    /// Graceful shutdown: stop accepting, close websockets, checkpoint running jobs.
+    ///
+    /// # Errors
+    /// The serve loop failed.
+    pub async fn stop(mut self) -> std::io::Result<()> {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        self.wait().await
+    }
+
+    /// Wait until the server has stopped (after [`Server::stop`] or a signal passed to
+    /// [`start_with_shutdown`]).
+    ///
+    /// # Errors
+    /// The serve loop failed.
+    pub async fn wait(self) -> std::io::Result<()> {
+        self.task.await.map_err(std::io::Error::other)?
+    }
+}
+
+/// Open the store, resume its jobs and serve on `cfg.bind` until [`Server::stop`].
+///
+/// # Errors
+/// [`StartError`].
+pub async fn start(cfg: Config) -> Result<Server, StartError> {
+    start_with_shutdown(cfg, std::future::pending()).await
+}
+
+/// As [`start`], also stopping when `signal` completes.
+///
+/// # Errors
+/// [`StartError`].
+pub async fn start_with_shutdown(
+    cfg: Config,
+    signal: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<Server, StartError> {
+    let dir = cfg.data_dir();
+    let job_cfg = JobConfig {
+        workers: cfg.workers.max(1),
+        threads: cfg.threads(),
+        max_queue: cfg.max_queue,
+        checkpoint_every: cfg.checkpoint_every,
+    };
+    let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, StartError> {
+        let store: Arc<dyn store::Store> = Arc::new(store::RedbStore::open(&dir)?);
+        let jobs = JobManager::open(store.clone(), job_cfg)?;
+        Ok((store, jobs))
+    })
+    .await
+    .map_err(|e| StartError::Store(store::StoreError(e.to_string())))??;
+    drop(store);
+    let listener = tokio::net::TcpListener::bind(&cfg.bind)
+        .await
+        .map_err(|err| StartError::Bind {
+            addr: cfg.bind.clone(),
+            err,
+        })?;
+    let addr = listener.local_addr().map_err(|err| StartError::Bind {
+        addr: cfg.bind.clone(),
+        err,
+    })?;
+    let (shutdown_tx, shutdown_rx) = tokio::sync::watch::channel(false);
+    let state = app::AppState {
+        jobs: jobs.clone(),
+        cfg: Arc::new(cfg.clone()),
+        shutdown: shutdown_rx,
+    };
+    let router = app::router(state);
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    tracing::info!(%addr, data_dir = %cfg.data_dir().display(), workers = jobs.config().workers, threads = jobs.config().threads, "listening");
+    let task = tokio::spawn(async move {
+        let shutdown = async move {
+            tokio::select! {
+                _ = stop_rx => {}
+                () = signal => {}
+            }
+            tracing::info!("shutting down: no new requests, checkpointing running jobs");
+            let _ = shutdown_tx.send(true);
+        };
+        let served = axum::serve(listener, router)
+            .with_graceful_shutdown(shutdown)
+            .await;
+        let j = jobs.clone();
+        tokio::task::spawn_blocking(move || j.shutdown())
+            .await
+            .map_err(std::io::Error::other)?;
+        served
+    });
+    Ok(Server {
+        addr,
+        stop: Some(stop_tx),
+        task,
+    })
+}

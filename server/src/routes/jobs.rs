@@ -1,0 +1,345 @@
+//! `/v1/jobs`: submit (202 + Location, Idempotency-Key), list (status filter, cursor
+//! pagination), get, cancel (DELETE, idempotent).
+
+use crate::app::AppState;
+use crate::error::{ApiError, ApiResult, FieldError, Problem};
+use crate::jobs::SubmitError;
+use crate::jobs::model::{Job, JobStatus};
+use crate::time::now_ms;
+use axum::Json;
+use axum::body::Body;
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use futures_util::StreamExt;
+use mlemp_core::Scene;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+/// Scene size limits of this server (422 `scene_too_large` beyond them).
+fn check_limits(state: &AppState, scene: &Scene) -> Vec<FieldError> {
+    let c = &state.cfg;
+    let mut errors = Vec::new();
+    let cells = (scene.grid.nx as u128) * (scene.grid.ny as u128);
+    if cells > u128::from(c.max_cells) {
+        errors.push(FieldError {
+            pointer: "/grid".into(),
+            message: format!(
+                "nx * ny = {cells} cells exceeds this server's limit of {}",
+                c.max_cells
+            ),
+            value: serde_json::json!({ "nx": scene.grid.nx, "ny": scene.grid.ny }),
+        });
+    }
+    let particles = cells * scene.particles.per_cell as u128;
+    if particles > u128::from(c.max_particles) {
+        errors.push(FieldError {
+            pointer: "/particles/per_cell".into(),
+            message: format!(
+                "{particles} initial particles exceeds this server's limit of {}",
+                c.max_particles
+            ),
+            value: serde_json::json!(scene.particles.per_cell),
+        });
+    }
+    if scene.stop.max_steps > c.max_steps {
+        errors.push(FieldError {
+            pointer: "/stop/max_steps".into(),
+            message: format!("exceeds this server's limit of {} steps", c.max_steps),
+            value: serde_json::json!(scene.stop.max_steps),
+        });
+    }
+    errors
+}
+
+/// Read and discard what a client still sends after an oversized body was refused (at most
+/// 16 x the limit, for at most 5 s), so that it receives the 413 instead of a reset connection.
+async fn drain(mut stream: axum::body::BodyDataStream, limit: usize) {
+    let cap = limit.saturating_mul(16);
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(5), async {
+        let mut seen = 0usize;
+        while let Some(Ok(chunk)) = stream.next().await {
+            seen += chunk.len();
+            if seen > cap {
+                break;
+            }
+        }
+    })
+    .await;
+}
+
+fn is_json(ct: &str) -> bool {
+    let mime = ct
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    mime == "application/json" || (mime.starts_with("application/") && mime.ends_with("+json"))
+}
+
+fn accepted(job: Job, replayed: bool) -> Response {
+    let mut resp = (StatusCode::ACCEPTED, Json(&job)).into_response();
+    if let Ok(v) = HeaderValue::from_str(&job.links.self_) {
+        resp.headers_mut().insert(header::LOCATION, v);
+    }
+    if replayed {
+        resp.headers_mut()
+            .insert("idempotent-replayed", HeaderValue::from_static("true"));
+    }
+    resp
+}
+
+/// Submit a scene.
+///
+/// The body is a scene (DESIGN section 3). It is validated completely: a 422 lists every
+/// problem by JSON pointer. With an `Idempotency-Key` header, repeating the same body returns
+/// the same job (header `Idempotent-Replayed: true`); a different body with a used key is a 409.
+#[utoipa::path(
+    post, path = "/v1/jobs", tag = "jobs",
+    request_body(content = Object, content_type = "application/json", description = "A scene (see cases/*.json)"),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: same key + same body -> same job")),
+    responses(
+        (status = 202, description = "Queued", body = Job, headers(("Location" = String, description = "The job's URL"))),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Idempotency key reused with a different body", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid scene, every error by pointer", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "Queue full (see Retry-After)", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn submit(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult<Response> {
+    let limit = state.cfg.max_body_bytes;
+    if let Some(ct) = headers.get(header::CONTENT_TYPE)
+        && !ct.to_str().is_ok_and(is_json)
+    {
+        return Err(ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            "the body must be application/json",
+        ));
+    }
+    let too_large = || {
+        ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "body_too_large",
+            format!("the body exceeds {limit} bytes"),
+        )
+    };
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > limit as u64) {
+        drain(body.into_data_stream(), limit).await;
+        return Err(too_large());
+    }
+    let mut stream = body.into_data_stream();
+    let mut bytes = Vec::new();
+    while let Some(chunk) = stream.next().await {
+        let chunk = chunk.map_err(|_| {
+            ApiError::bad_request("body_unreadable", "the request body could not be read")
+        })?;
+        if bytes.len() + chunk.len() > limit {
+            drain(stream, limit).await;
+            return Err(too_large());
+        }
+        bytes.extend_from_slice(&chunk);
+    }
+    let key = match headers.get("idempotency-key") {
+        None => None,
+        Some(v) => match v.to_str() {
+            Ok(s) if !s.is_empty() && s.len() <= 256 => Some(s.to_string()),
+            _ => {
+                return Err(ApiError::bad_request(
+                    "invalid_idempotency_key",
+                    "Idempotency-Key must be 1-256 visible ASCII characters",
+                ));
+            }
+        },
+    };
+    let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
+        let mut err =
+            ApiError::bad_request("malformed_json", format!("the body is not valid JSON: {e}"));
+        err.errors = vec![FieldError {
+            pointer: "/".into(),
+            message: e.to_string(),
+            value: serde_json::Value::Null,
+        }];
+        err
+    })?;
+    let scene = Scene::from_value(&value).map_err(|errs| {
+        ApiError::invalid_scene(errs.into_iter().map(FieldError::from).collect())
+    })?;
+    let limits = check_limits(&state, &scene);
+    if !limits.is_empty() {
+        let mut e = ApiError::invalid_scene(limits);
+        e.code = "scene_too_large";
+        e.detail = "the scene exceeds this server's size limits".into();
+        return Err(e);
+    }
+    let jobs = state.jobs.clone();
+    let res = tokio::task::spawn_blocking(move || jobs.submit(&scene, &bytes, key.as_deref()))
+        .await
+        .map_err(ApiError::internal)?;
+    match res {
+        Ok((job, created)) => Ok(accepted(job.view(now_ms()), !created)),
+        Err(SubmitError::QueueFull { queued }) => {
+            let mut e = ApiError::new(
+                StatusCode::TOO_MANY_REQUESTS,
+                "queue_full",
+                format!("{queued} jobs are queued (the limit); retry later"),
+            );
+            e.retry_after = Some(5);
+            Err(e)
+        }
+        Err(SubmitError::KeyReused { job_id }) => Err(ApiError::conflict(
+            "idempotency_key_reused",
+            format!("this Idempotency-Key was used for job {job_id} with a different body"),
+        )),
+        Err(SubmitError::ShuttingDown) => {
+            let mut e = ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "shutting_down",
+                "the server is shutting down",
+            );
+            e.retry_after = Some(5);
+            Err(e)
+        }
+        Err(SubmitError::Store(e)) => Err(ApiError::internal(e)),
+    }
+}
+
+/// Query of `GET /v1/jobs`.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ListQuery {
+    /// Only jobs with this status (queued | running | succeeded | failed | cancelled).
+    pub status: Option<String>,
+    /// Page size, 1-500. Default: 50.
+    pub limit: Option<usize>,
+    /// Continue after this job id (from `next`).
+    pub cursor: Option<String>,
+}
+
+/// A page of jobs, newest first.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobPage {
+    pub jobs: Vec<Job>,
+    /// URL of the next page, if any.
+    pub next: Option<String>,
+}
+
+pub(crate) fn query_error(e: QueryRejection) -> ApiError {
+    ApiError::bad_request("invalid_query", e.body_text())
+}
+
+/// List jobs, newest first.
+#[utoipa::path(
+    get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
+    responses(
+        (status = 200, description = "A page of jobs", body = JobPage),
+        (status = 400, description = "Bad query", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn list(
+    State(state): State<AppState>,
+    q: Result<Query<ListQuery>, QueryRejection>,
+) -> ApiResult<Json<JobPage>> {
+    let Query(q) = q.map_err(query_error)?;
+    let status = match q.status.as_deref() {
+        None | Some("") => None,
+        Some(s) => Some(JobStatus::parse(s).ok_or_else(|| {
+            ApiError::bad_request(
+                "invalid_query",
+                format!("unknown status `{s}` (queued | running | succeeded | failed | cancelled)"),
+            )
+        })?),
+    };
+    let limit = q.limit.unwrap_or(50);
+    if !(1..=500).contains(&limit) {
+        return Err(ApiError::bad_request(
+            "invalid_query",
+            "limit must be 1-500",
+        ));
+    }
+    let jobs = state.jobs.clone();
+    let all = tokio::task::spawn_blocking(move || jobs.list())
+        .await
+        .map_err(ApiError::internal)??;
+    let now = now_ms();
+    let mut page: Vec<Job> = all
+        .iter()
+        .rev()
+        .filter(|j| q.cursor.as_ref().is_none_or(|c| j.id.as_str() < c.as_str()))
+        .filter(|j| status.is_none_or(|s| j.status == s))
+        .take(limit + 1)
+        .map(|j| j.view(now))
+        .collect();
+    let next = (page.len() > limit).then(|| {
+        page.truncate(limit);
+        let last = page.last().map(|j| j.id.clone()).unwrap_or_default();
+        let mut url = format!("/v1/jobs?limit={limit}&cursor={last}");
+        if let Some(s) = &q.status {
+            url.push_str(&format!("&status={s}"));
+        }
+        url
+    });
+    Ok(Json(JobPage { jobs: page, next }))
+}
+
+/// One job.
+#[utoipa::path(
+    get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "The job", body = Job),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn get_job(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Job>> {
+    let jobs = state.jobs.clone();
+    let job = tokio::task::spawn_blocking(move || jobs.get(&id))
+        .await
+        .map_err(ApiError::internal)??;
+    job.map(|j| Json(j.view(now_ms())))
+        .ok_or_else(|| ApiError::not_found("job"))
+}
+
+/// Cancel a job.
+///
+/// Idempotent. A queued job is cancelled at once; a running job stops before its next step
+/// (202, `cancel_requested: true` until it has); a finished job is left as it is (200).
+#[utoipa::path(
+    delete, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "Cancelled, or already finished", body = Job),
+        (status = 202, description = "Cancellation requested (running job)", body = Job),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+    let jobs = state.jobs.clone();
+    let job = tokio::task::spawn_blocking(move || jobs.cancel(&id))
+        .await
+        .map_err(ApiError::internal)??;
+    let job = job.ok_or_else(|| ApiError::not_found("job"))?;
+    let code = if job.status == JobStatus::Running {
+        StatusCode::ACCEPTED
+    } else {
+        StatusCode::OK
+    };
+    Ok((code, Json(job.view(now_ms()))).into_response())
+}
