@@ -33,7 +33,13 @@ struct Phases {
 impl Monitor for Phases {
     fn on_record(&mut self, d: &Diagnostics) {
         self.n += 1.0;
-        for (s, v) in self.sums.iter_mut().zip([d.ms_viscous, d.ms_p2g, d.ms_pressure, d.ms_g2p, d.ms_particles]) {
+        for (s, v) in self.sums.iter_mut().zip([
+            d.ms_viscous,
+            d.ms_p2g,
+            d.ms_pressure,
+            d.ms_g2p,
+            d.ms_particles,
+        ]) {
             *s += v;
         }
     }
@@ -60,10 +66,15 @@ pub fn bench(args: &BenchArgs) -> ExitCode {
         }
     };
     if let Some(n) = args.threads {
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
     }
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
-    println!("{}: {}x{} cells, {} particles/cell, {} run(s)", scene.name, scene.grid.nx, scene.grid.ny, scene.particles.per_cell, args.runs);
+    println!(
+        "{}: {}x{} cells, {} particles/cell, {} run(s)",
+        scene.name, scene.grid.nx, scene.grid.ny, scene.particles.per_cell, args.runs
+    );
     for k in 0..args.runs.max(1) {
         let mut sim = match Simulation::new(&scene) {
             Ok(s) => s,
@@ -81,7 +92,11 @@ pub fn bench(args: &BenchArgs) -> ExitCode {
             return ExitCode::from(1);
         }
         let m = sim.metrics();
-        let err: Vec<String> = m.iter().filter(|(k, _)| k.contains("max")).map(|(k, v)| format!("{k} {v:.4}")).collect();
+        let err: Vec<String> = m
+            .iter()
+            .filter(|(k, _)| k.contains("max"))
+            .map(|(k, v)| format!("{k} {v:.4}"))
+            .collect();
         let p: Vec<String> = ["viscous", "p2g", "pressure", "g2p", "particles"]
             .iter()
             .zip(ph.sums)
@@ -102,6 +117,10 @@ pub fn bench(args: &BenchArgs) -> ExitCode {
         cpu.push(c);
         wall.push(s.wall_s);
     }
-    println!("median: {:.2} CPU s, {:.2} wall s", median(&mut cpu), median(&mut wall));
+    println!(
+        "median: {:.2} CPU s, {:.2} wall s",
+        median(&mut cpu),
+        median(&mut wall)
+    );
     ExitCode::SUCCESS
 }

@@ -47,7 +47,13 @@ fn main() -> ExitCode {
         Command::InterpStudy(args) => interp_study::run(&args),
         Command::Validate { scene, set } => match run::load_scene(&scene, &set) {
             Ok(s) => {
-                println!("{}: ok ({}x{} cells, {} particles per cell)", scene.display(), s.grid.nx, s.grid.ny, s.particles.per_cell);
+                println!(
+                    "{}: ok ({}x{} cells, {} particles per cell)",
+                    scene.display(),
+                    s.grid.nx,
+                    s.grid.ny,
+                    s.particles.per_cell
+                );
                 ExitCode::SUCCESS
             }
             Err(e) => {

@@ -31,9 +31,15 @@ pub struct RunArgs {
 
 /// Read a scene file, apply overrides, parse and validate; the error text lists every problem.
 pub fn load_scene(path: &Path, set: &[String]) -> Result<Scene, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}\n", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}\n", path.display()))?;
     let mut value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        format!("{}: invalid JSON at line {} column {}: {e}\n", path.display(), e.line(), e.column())
+        format!(
+            "{}: invalid JSON at line {} column {}: {e}\n",
+            path.display(),
+            e.line(),
+            e.column()
+        )
     })?;
     for s in set {
         apply_override(&mut value, s).map_err(|e| format!("{e}\n"))?;
@@ -41,7 +47,10 @@ pub fn load_scene(path: &Path, set: &[String]) -> Result<Scene, String> {
     Scene::from_value(&value).map_err(|errs| {
         let mut out = format!("{}: {} error(s)\n", path.display(), errs.len());
         for e in errs {
-            out.push_str(&format!("  {}: {} (got {})\n", e.pointer, e.message, e.value));
+            out.push_str(&format!(
+                "  {}: {} (got {})\n",
+                e.pointer, e.message, e.value
+            ));
         }
         out
     })
@@ -69,7 +78,11 @@ impl Monitor for Progress {
         } else if self.plain && self.last_line.elapsed().as_secs_f64() >= 1.0 {
             self.last_line = Instant::now();
             let el = self.start.elapsed().as_secs_f64();
-            let eta = if frac > 0.0 { el * (1.0 - frac) / frac } else { f64::NAN };
+            let eta = if frac > 0.0 {
+                el * (1.0 - frac) / frac
+            } else {
+                f64::NAN
+            };
             println!(
                 "step {} t {:.4}/{} ({:.1}%) cfl {:.3} residual {:.3e} particles {} eta {:.0}s",
                 d.step,
@@ -94,7 +107,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
         }
     };
     if let Some(n) = args.threads {
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
     }
     let mut sim = match Simulation::new(&scene) {
         Ok(s) => s,
@@ -112,8 +127,10 @@ pub fn run(args: &RunArgs) -> ExitCode {
     let bar = tty.then(|| {
         let b = ProgressBar::new(1000);
         b.set_style(
-            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {percent:>3}% eta {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {percent:>3}% eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         b
     });
@@ -143,7 +160,10 @@ pub fn run(args: &RunArgs) -> ExitCode {
             summary.steps,
             summary.t,
             summary.wall_s,
-            result.cpu_s.map(|c| format!(", {c:.2} s CPU")).unwrap_or_default(),
+            result
+                .cpu_s
+                .map(|c| format!(", {c:.2} s CPU"))
+                .unwrap_or_default(),
             args.out.display()
         );
         println!("  {}", summary.message);
@@ -151,5 +171,9 @@ pub fn run(args: &RunArgs) -> ExitCode {
             println!("  {k} = {v:.5}");
         }
     }
-    if summary.status == Status::Succeeded { ExitCode::SUCCESS } else { ExitCode::from(1) }
+    if summary.status == Status::Succeeded {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
 }

@@ -6,7 +6,13 @@ use std::fs;
 use std::path::Path;
 
 /// Write every file of a run directory into `dir` (created if needed).
-pub fn write(dir: &Path, scene: &Scene, result: &RunResult, records: &[Diagnostics], fields: &Fields) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    scene: &Scene,
+    result: &RunResult,
+    records: &[Diagnostics],
+    fields: &Fields,
+) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     for (name, bytes) in output::run_directory(scene, result, records, fields) {
         let p = dir.join(name);

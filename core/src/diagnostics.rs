@@ -40,7 +40,10 @@ impl Diagnostics {
 
     /// This record as one CSV line (no newline); a missing eps fraction is an empty cell.
     pub fn csv_row(&self) -> String {
-        let eps = self.eps_fallback_fraction.map(|f| format!("{f}")).unwrap_or_default();
+        let eps = self
+            .eps_fallback_fraction
+            .map(|f| format!("{f}"))
+            .unwrap_or_default();
         format!(
             "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
             self.step,

@@ -105,8 +105,16 @@ pub fn cell_centred(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64]) -> FieldSet
                 }
                 continue;
             }
-            let ip = if grid.periodic_x() { (i + 1) % nx } else { i + 1 };
-            let jp = if grid.periodic_y() { (j + 1) % ny } else { j + 1 };
+            let ip = if grid.periodic_x() {
+                (i + 1) % nx
+            } else {
+                i + 1
+            };
+            let jp = if grid.periodic_y() {
+                (j + 1) % ny
+            } else {
+                j + 1
+            };
             let uc = 0.5 * (u[j * grid.nux + i] + u[j * grid.nux + ip]);
             let vc = 0.5 * (v[j * nx + i] + v[jp * nx + i]);
             f.u[c] = uc;
@@ -145,8 +153,16 @@ impl<'a> CentreSampler<'a> {
         };
         let tangential_axis = 1 - side.normal_axis();
         match name {
-            "u" => Some(if tangential_axis == 0 { tangential } else { 0.0 }),
-            "v" => Some(if tangential_axis == 1 { tangential } else { 0.0 }),
+            "u" => Some(if tangential_axis == 0 {
+                tangential
+            } else {
+                0.0
+            }),
+            "v" => Some(if tangential_axis == 1 {
+                tangential
+            } else {
+                0.0
+            }),
             "speed" => Some(tangential.abs()),
             _ => None,
         }
@@ -240,7 +256,11 @@ pub fn probe(sampler: &CentreSampler<'_>, from: [f64; 2], to: [f64; 2], n: usize
         p: Vec::with_capacity(n),
     };
     for k in 0..n {
-        let s = if n > 1 { k as f64 / (n - 1) as f64 } else { 0.0 };
+        let s = if n > 1 {
+            k as f64 / (n - 1) as f64
+        } else {
+            0.0
+        };
         let x = from[0] + s * (to[0] - from[0]);
         let y = from[1] + s * (to[1] - from[1]);
         r.x.push(x);
@@ -262,7 +282,9 @@ mod tests {
         let mut s = Scene::default();
         s.grid.nx = 8;
         s.grid.ny = 8;
-        s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
+        s.boundaries.top = Boundary::Wall {
+            velocity: [1.0, 0.0],
+        };
         let g = MacGrid::from_scene(&s).unwrap();
         let u = vec![0.5; g.n_u()];
         let v = vec![0.0; g.n_v()];

@@ -10,7 +10,11 @@ pub fn npy(data: &[f64], shape: &[usize]) -> Vec<u8> {
         1 => format!("({},)", shape[0]),
         _ => format!(
             "({})",
-            shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     };
     let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {dims}, }}");
@@ -59,7 +63,9 @@ pub fn vtk(f: &Fields, names: &[&str]) -> String {
         if !names.is_empty() && !names.contains(&name) {
             continue;
         }
-        let Some(d) = f.fields.get(name) else { continue };
+        let Some(d) = f.fields.get(name) else {
+            continue;
+        };
         s.push_str(&format!("SCALARS {name} double 1\nLOOKUP_TABLE default\n"));
         for v in d {
             if v.is_nan() {
@@ -92,6 +98,9 @@ mod tests {
         assert!(header.contains("'shape': (2, 3)"));
         assert!(header.ends_with('\n'));
         assert_eq!(b.len(), 10 + hlen + 48);
-        assert_eq!(f64::from_le_bytes(b[10 + hlen..18 + hlen].try_into().unwrap()), 1.0);
+        assert_eq!(
+            f64::from_le_bytes(b[10 + hlen..18 + hlen].try_into().unwrap()),
+            1.0
+        );
     }
 }

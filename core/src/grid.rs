@@ -87,7 +87,12 @@ impl MacGrid {
                 }),
             }
         };
-        let (left, right, bottom, top) = (side(Side::Left)?, side(Side::Right)?, side(Side::Bottom)?, side(Side::Top)?);
+        let (left, right, bottom, top) = (
+            side(Side::Left)?,
+            side(Side::Right)?,
+            side(Side::Bottom)?,
+            side(Side::Top)?,
+        );
         if !scene.solids.is_empty() {
             return Err(Unsupported {
                 pointer: "/solids".into(),
@@ -221,8 +226,10 @@ impl MacGrid {
     #[inline]
     pub fn eval_u(&self, st: &Stencil, u: &[f64], ghost: Ghost) -> f64 {
         let (i0, i1, tx, j0, ty) = (st.a0, st.a1, st.ta, st.b0, st.tb);
-        let a = self.u_row_value(u, i0, j0, ghost) * (1.0 - tx) + self.u_row_value(u, i1, j0, ghost) * tx;
-        let b = self.u_row_value(u, i0, j0 + 1, ghost) * (1.0 - tx) + self.u_row_value(u, i1, j0 + 1, ghost) * tx;
+        let a = self.u_row_value(u, i0, j0, ghost) * (1.0 - tx)
+            + self.u_row_value(u, i1, j0, ghost) * tx;
+        let b = self.u_row_value(u, i0, j0 + 1, ghost) * (1.0 - tx)
+            + self.u_row_value(u, i1, j0 + 1, ghost) * tx;
         a * (1.0 - ty) + b * ty
     }
 
@@ -274,8 +281,10 @@ impl MacGrid {
     #[inline]
     pub fn eval_v(&self, st: &Stencil, v: &[f64], ghost: Ghost) -> f64 {
         let (j0, j1, ty, i0, tx) = (st.a0, st.a1, st.ta, st.b0, st.tb);
-        let a = self.v_col_value(v, i0, j0, ghost) * (1.0 - tx) + self.v_col_value(v, i0 + 1, j0, ghost) * tx;
-        let b = self.v_col_value(v, i0, j1, ghost) * (1.0 - tx) + self.v_col_value(v, i0 + 1, j1, ghost) * tx;
+        let a = self.v_col_value(v, i0, j0, ghost) * (1.0 - tx)
+            + self.v_col_value(v, i0 + 1, j0, ghost) * tx;
+        let b = self.v_col_value(v, i0, j1, ghost) * (1.0 - tx)
+            + self.v_col_value(v, i0 + 1, j1, ghost) * tx;
         a * (1.0 - ty) + b * ty
     }
 
@@ -322,8 +331,16 @@ impl MacGrid {
     /// Divergence of the face field in cell (i, j), 1/T.
     #[inline]
     pub fn divergence(&self, u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
-        let ip = if self.periodic_x() { (i + 1) % self.nx } else { i + 1 };
-        let jp = if self.periodic_y() { (j + 1) % self.ny } else { j + 1 };
+        let ip = if self.periodic_x() {
+            (i + 1) % self.nx
+        } else {
+            i + 1
+        };
+        let jp = if self.periodic_y() {
+            (j + 1) % self.ny
+        } else {
+            j + 1
+        };
         (u[j * self.nux + ip] - u[j * self.nux + i]) / self.dx
             + (v[jp * self.nx + i] - v[j * self.nx + i]) / self.dy
     }
@@ -350,7 +367,9 @@ mod tests {
         let mut s = Scene::default();
         s.grid.nx = nx;
         s.grid.ny = ny;
-        s.boundaries.top = Boundary::Wall { velocity: [lid, 0.0] };
+        s.boundaries.top = Boundary::Wall {
+            velocity: [lid, 0.0],
+        };
         MacGrid::from_scene(&s).unwrap()
     }
 

@@ -4,7 +4,6 @@
 //! pressure Poisson equation is solved; the correction is interpolated back to the particles.
 //! This crate is pure numerics: no async, no network, no files (serde types only).
 
-pub mod scene;
 pub mod diagnostics;
 pub mod fields;
 pub mod format;
@@ -14,6 +13,7 @@ pub mod output;
 pub mod particles;
 pub mod pressure;
 pub mod reference;
+pub mod scene;
 pub mod simulation;
 pub mod stepper;
 pub mod transfer;
@@ -22,4 +22,6 @@ pub mod viscous;
 pub use diagnostics::{Diagnostics, Reason, RunSummary, Status, StopCause};
 pub use fields::Fields;
 pub use scene::{Scene, SceneError};
-pub use simulation::{CancelToken, Checkpoint, Monitor, NoMonitor, RunResult, SetupError, Simulation, StepError};
+pub use simulation::{
+    CancelToken, Checkpoint, Monitor, NoMonitor, RunResult, SetupError, Simulation, StepError,
+};

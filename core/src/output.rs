@@ -38,10 +38,25 @@ pub fn fields_json(fields: &Fields) -> String {
 }
 
 /// Every file of a run directory as (name, bytes).
-pub fn run_directory(scene: &Scene, result: &RunResult, records: &[Diagnostics], fields: &Fields) -> Vec<(&'static str, Vec<u8>)> {
+pub fn run_directory(
+    scene: &Scene,
+    result: &RunResult,
+    records: &[Diagnostics],
+    fields: &Fields,
+) -> Vec<(&'static str, Vec<u8>)> {
     let mut out: Vec<(&'static str, Vec<u8>)> = vec![
-        ("scene.json", serde_json::to_string_pretty(scene).unwrap_or_default().into_bytes()),
-        ("result.json", serde_json::to_string_pretty(result).unwrap_or_default().into_bytes()),
+        (
+            "scene.json",
+            serde_json::to_string_pretty(scene)
+                .unwrap_or_default()
+                .into_bytes(),
+        ),
+        (
+            "result.json",
+            serde_json::to_string_pretty(result)
+                .unwrap_or_default()
+                .into_bytes(),
+        ),
         ("diagnostics.csv", diagnostics_csv(records).into_bytes()),
         ("fields.json", fields_json(fields).into_bytes()),
         ("fields.vtk", format::vtk(fields, &[]).into_bytes()),

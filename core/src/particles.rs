@@ -87,10 +87,10 @@ impl Particles {
                             x += (rng.next_f64() - 0.5) * jitter * lx;
                             y += (rng.next_f64() - 0.5) * jitter * ly;
                         }
-                        if let Some(r) = region {
-                            if !(x >= r[0] && x <= r[2] && y >= r[1] && y <= r[3]) {
-                                continue;
-                            }
+                        if let Some(r) = region
+                            && !(x >= r[0] && x <= r[2] && y >= r[1] && y <= r[3])
+                        {
+                            continue;
                         }
                         p.push(x, y, vel[0], vel[1]);
                     }
@@ -138,8 +138,8 @@ impl Particles {
     /// Keep only the particles for which `keep` is true (order preserved; cell list invalidated).
     pub fn retain(&mut self, keep: &[bool]) {
         let mut w = 0;
-        for r in 0..self.len() {
-            if keep[r] {
+        for (r, &k) in keep.iter().enumerate().take(self.len()) {
+            if k {
                 self.x[w] = self.x[r];
                 self.y[w] = self.y[r];
                 self.u[w] = self.u[r];

@@ -67,8 +67,8 @@ impl PressureSolver {
         let (nx, ny) = (grid.nx, grid.ny);
         let mut index = vec![usize::MAX; nx * ny];
         let mut cells = Vec::new();
-        for c in 0..nx * ny {
-            if !grid.solid[c] {
+        for (c, &solid) in grid.solid.iter().enumerate().take(nx * ny) {
+            if !solid {
                 index[c] = cells.len();
                 cells.push(c);
             }
@@ -84,7 +84,10 @@ impl PressureSolver {
         for (row, &c) in cells.iter().enumerate() {
             let (i, j) = (c % nx, c / nx);
             let mut diag = 0.0;
-            let mut nb = |ni: Option<usize>, nj: Option<usize>, a: f64, trip: &mut Vec<Triplet<usize, usize, f64>>| {
+            let mut nb = |ni: Option<usize>,
+                          nj: Option<usize>,
+                          a: f64,
+                          trip: &mut Vec<Triplet<usize, usize, f64>>| {
                 if let (Some(ni), Some(nj)) = (ni, nj) {
                     let k = index[nj * nx + ni];
                     if k != usize::MAX {
@@ -100,10 +103,34 @@ impl PressureSolver {
             };
             let px = grid.periodic_x();
             let py = grid.periodic_y();
-            let left = if i > 0 { Some(i - 1) } else if px { Some(nx - 1) } else { None };
-            let right = if i + 1 < nx { Some(i + 1) } else if px { Some(0) } else { None };
-            let down = if j > 0 { Some(j - 1) } else if py { Some(ny - 1) } else { None };
-            let up = if j + 1 < ny { Some(j + 1) } else if py { Some(0) } else { None };
+            let left = if i > 0 {
+                Some(i - 1)
+            } else if px {
+                Some(nx - 1)
+            } else {
+                None
+            };
+            let right = if i + 1 < nx {
+                Some(i + 1)
+            } else if px {
+                Some(0)
+            } else {
+                None
+            };
+            let down = if j > 0 {
+                Some(j - 1)
+            } else if py {
+                Some(ny - 1)
+            } else {
+                None
+            };
+            let up = if j + 1 < ny {
+                Some(j + 1)
+            } else if py {
+                Some(0)
+            } else {
+                None
+            };
             nb(left, Some(j), ax, &mut trip);
             nb(right, Some(j), ax, &mut trip);
             nb(Some(i), down, ay, &mut trip);
@@ -195,8 +222,8 @@ impl PressureSolver {
                 }
             }
         }
-        for c in 0..grid.n_cells() {
-            p[c] = match phi_at(c) {
+        for (c, pc) in p.iter_mut().enumerate().take(grid.n_cells()) {
+            *pc = match phi_at(c) {
                 Some(f) => rho * (f - mean) / dt,
                 None => f64::NAN,
             };

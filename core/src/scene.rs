@@ -498,7 +498,11 @@ impl std::fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
-fn err(pointer: impl Into<String>, message: impl Into<String>, value: impl Serialize) -> SceneError {
+fn err(
+    pointer: impl Into<String>,
+    message: impl Into<String>,
+    value: impl Serialize,
+) -> SceneError {
     SceneError {
         pointer: pointer.into(),
         message: message.into(),
@@ -541,7 +545,11 @@ impl Scene {
         let value: Value = serde_json::from_str(text).map_err(|e| {
             vec![err(
                 "/",
-                format!("invalid JSON at line {} column {}: {e}", e.line(), e.column()),
+                format!(
+                    "invalid JSON at line {} column {}: {e}",
+                    e.line(),
+                    e.column()
+                ),
                 Value::Null,
             )]
         })?;
@@ -583,7 +591,10 @@ impl Scene {
             if !known_keys.contains(&k.as_str()) {
                 errors.push(err(
                     format!("/{k}"),
-                    format!("unknown field `{k}`, expected one of {}", known_keys.join(", ")),
+                    format!(
+                        "unknown field `{k}`, expected one of {}",
+                        known_keys.join(", ")
+                    ),
                     v,
                 ));
                 continue;
@@ -604,7 +615,8 @@ impl Scene {
         if !errors.is_empty() {
             return Err(errors);
         }
-        serde_json::from_value(value.clone()).map_err(|e| vec![err("/", e.to_string(), Value::Null)])
+        serde_json::from_value(value.clone())
+            .map_err(|e| vec![err("/", e.to_string(), Value::Null)])
     }
 
     /// Kinematic viscosity nu, L^2/T.
@@ -640,13 +652,25 @@ impl Scene {
             e.push(err("/name", "must not be empty", &self.name));
         }
         if !pos(self.domain.width) {
-            e.push(err("/domain/width", "must be a positive finite length", self.domain.width));
+            e.push(err(
+                "/domain/width",
+                "must be a positive finite length",
+                self.domain.width,
+            ));
         }
         if !pos(self.domain.height) {
-            e.push(err("/domain/height", "must be a positive finite length", self.domain.height));
+            e.push(err(
+                "/domain/height",
+                "must be a positive finite length",
+                self.domain.height,
+            ));
         }
         if !pos(self.fluid.density) {
-            e.push(err("/fluid/density", "must be positive", self.fluid.density));
+            e.push(err(
+                "/fluid/density",
+                "must be positive",
+                self.fluid.density,
+            ));
         }
         if !(self.fluid.viscosity.is_finite() && self.fluid.viscosity >= 0.0) {
             e.push(err(
@@ -659,7 +683,11 @@ impl Scene {
             e.push(err("/body_force", "must be finite", self.body_force));
         }
         if !fin2(self.initial.velocity) {
-            e.push(err("/initial/velocity", "must be finite", self.initial.velocity));
+            e.push(err(
+                "/initial/velocity",
+                "must be finite",
+                self.initial.velocity,
+            ));
         }
 
         // Grid.
@@ -680,7 +708,10 @@ impl Scene {
 
         // Particles.
         let k = (self.particles.per_cell as f64).sqrt().round() as usize;
-        if self.particles.per_cell == 0 || self.particles.per_cell > 64 || k * k != self.particles.per_cell {
+        if self.particles.per_cell == 0
+            || self.particles.per_cell > 64
+            || k * k != self.particles.per_cell
+        {
             e.push(err(
                 "/particles/per_cell",
                 "must be a perfect square k^2 with 1 <= k^2 <= 64",
@@ -688,7 +719,11 @@ impl Scene {
             ));
         }
         if !(self.particles.jitter.is_finite() && (0.0..1.0).contains(&self.particles.jitter)) {
-            e.push(err("/particles/jitter", "must be in [0, 1)", self.particles.jitter));
+            e.push(err(
+                "/particles/jitter",
+                "must be in [0, 1)",
+                self.particles.jitter,
+            ));
         }
         if let Some(r) = self.particles.region {
             let inside = r.iter().all(|v| v.is_finite())
@@ -708,10 +743,14 @@ impl Scene {
         }
 
         // Time.
-        if let Some(dt) = self.time.dt {
-            if !pos(dt) {
-                e.push(err("/time/dt", "must be positive (or null for adaptive)", dt));
-            }
+        if let Some(dt) = self.time.dt
+            && !pos(dt)
+        {
+            e.push(err(
+                "/time/dt",
+                "must be positive (or null for adaptive)",
+                dt,
+            ));
         }
         if !(self.time.cfl.is_finite() && self.time.cfl > 0.0 && self.time.cfl <= 10.0) {
             e.push(err("/time/cfl", "must be in (0, 10]", self.time.cfl));
@@ -721,48 +760,56 @@ impl Scene {
         if !(self.schemes.flip.is_finite() && (0.0..=1.0).contains(&self.schemes.flip)) {
             e.push(err("/schemes/flip", "must be in [0, 1]", self.schemes.flip));
         }
-        if let EpsSpec::Fixed { value } = self.schemes.eps {
-            if !(value.is_finite() && value.abs() <= EPS_SERIES_RADIUS) {
-                e.push(err(
+        if let EpsSpec::Fixed { value } = self.schemes.eps
+            && !(value.is_finite() && value.abs() <= EPS_SERIES_RADIUS)
+        {
+            e.push(err(
                     "/schemes/eps/value",
                     format!(
                         "|eps| must be <= {EPS_SERIES_RADIUS} (local units): the eps series diverges beyond it"
                     ),
                     value,
                 ));
-            }
         }
 
         // Stop.
         if !pos(self.stop.t_end) {
             e.push(err("/stop/t_end", "must be positive", self.stop.t_end));
         }
-        if let Some(tol) = self.stop.steady_tol {
-            if !pos(tol) {
-                e.push(err("/stop/steady_tol", "must be positive (or null)", tol));
-            }
+        if let Some(tol) = self.stop.steady_tol
+            && !pos(tol)
+        {
+            e.push(err("/stop/steady_tol", "must be positive (or null)", tol));
         }
         if self.stop.max_steps == 0 {
-            e.push(err("/stop/max_steps", "must be at least 1", self.stop.max_steps));
+            e.push(err(
+                "/stop/max_steps",
+                "must be at least 1",
+                self.stop.max_steps,
+            ));
         }
-        if let Some(w) = self.stop.wall_time_s {
-            if !pos(w) {
-                e.push(err("/stop/wall_time_s", "must be positive (or null)", w));
-            }
+        if let Some(w) = self.stop.wall_time_s
+            && !pos(w)
+        {
+            e.push(err("/stop/wall_time_s", "must be positive (or null)", w));
         }
 
         // Output.
         if self.output.every == 0 {
-            e.push(err("/output/every", "must be at least 1", self.output.every));
+            e.push(err(
+                "/output/every",
+                "must be at least 1",
+                self.output.every,
+            ));
         }
-        if let Some(avg) = self.output.average_over {
-            if !pos(avg) || (self.stop.t_end.is_finite() && avg >= self.stop.t_end) {
-                e.push(err(
-                    "/output/average_over",
-                    "must be positive and shorter than stop.t_end",
-                    avg,
-                ));
-            }
+        if let Some(avg) = self.output.average_over
+            && (!pos(avg) || (self.stop.t_end.is_finite() && avg >= self.stop.t_end))
+        {
+            e.push(err(
+                "/output/average_over",
+                "must be positive and shorter than stop.t_end",
+                avg,
+            ));
         }
         let mut names: Vec<&str> = Vec::new();
         for (i, p) in self.output.probes.iter().enumerate() {
@@ -770,7 +817,11 @@ impl Scene {
             if p.name.trim().is_empty() {
                 e.push(err(format!("{base}/name"), "must not be empty", &p.name));
             } else if names.contains(&p.name.as_str()) {
-                e.push(err(format!("{base}/name"), "probe names must be unique", &p.name));
+                e.push(err(
+                    format!("{base}/name"),
+                    "probe names must be unique",
+                    &p.name,
+                ));
             }
             names.push(&p.name);
             if p.n < 2 || p.n > 100_000 {
@@ -783,18 +834,22 @@ impl Scene {
                     && pt[1] >= 0.0
                     && pt[1] <= self.domain.height;
                 if !inside {
-                    e.push(err(format!("{base}/{key}"), "point must lie inside the domain", pt));
+                    e.push(err(
+                        format!("{base}/{key}"),
+                        "point must lie inside the domain",
+                        pt,
+                    ));
                 }
             }
         }
-        if let Some(Reference::Ghia1982 { re }) = self.output.reference {
-            if ![100, 400, 1000].contains(&re) {
-                e.push(err(
-                    "/output/reference/re",
-                    "Ghia et al. (1982) tables used here exist for Re 100, 400, 1000",
-                    re,
-                ));
-            }
+        if let Some(Reference::Ghia1982 { re }) = self.output.reference
+            && ![100, 400, 1000].contains(&re)
+        {
+            e.push(err(
+                "/output/reference/re",
+                "Ghia et al. (1982) tables used here exist for Re 100, 400, 1000",
+                re,
+            ));
         }
 
         self.validate_boundaries(&mut e);
@@ -879,13 +934,20 @@ impl Scene {
                 ));
             }
         }
-        if grid_ok && !self.solids.is_empty() && self.grid.nx.saturating_mul(self.grid.ny) <= MAX_CELLS {
+        if grid_ok
+            && !self.solids.is_empty()
+            && self.grid.nx.saturating_mul(self.grid.ny) <= MAX_CELLS
+        {
             let fluid = (0..self.grid.ny)
                 .flat_map(|j| (0..self.grid.nx).map(move |i| (i, j)))
                 .filter(|&(i, j)| !self.cell_is_solid(i, j))
                 .count();
             if fluid == 0 {
-                e.push(err("/solids", "the solids cover every cell: no fluid left", &self.solids));
+                e.push(err(
+                    "/solids",
+                    "the solids cover every cell: no fluid left",
+                    &self.solids,
+                ));
             }
         }
     }
@@ -911,9 +973,12 @@ pub fn apply_override(scene: &mut Value, assignment: &str) -> Result<(), String>
     }
     let mut cur = scene;
     for (n, key) in keys.iter().enumerate() {
-        let obj = cur
-            .as_object_mut()
-            .ok_or_else(|| format!("override `{assignment}`: `{}` is not an object", keys[..n].join(".")))?;
+        let obj = cur.as_object_mut().ok_or_else(|| {
+            format!(
+                "override `{assignment}`: `{}` is not an object",
+                keys[..n].join(".")
+            )
+        })?;
         if n + 1 == keys.len() {
             obj.insert((*key).to_string(), new);
             return Ok(());
@@ -976,7 +1041,10 @@ mod tests {
         ];
         expected.sort();
         assert_eq!(pointers, expected, "{errs:#?}");
-        let top = errs.iter().find(|e| e.pointer == "/boundaries/top/velocity").unwrap();
+        let top = errs
+            .iter()
+            .find(|e| e.pointer == "/boundaries/top/velocity")
+            .unwrap();
         assert_eq!(top.value, serde_json::json!([1.0, 0.3]));
     }
 
@@ -989,7 +1057,10 @@ mod tests {
         assert!(pointers.contains(&"/grid/nx"), "{errs:#?}");
         assert!(pointers.contains(&"/fluid/viscosity"), "{errs:#?}");
         assert!(pointers.contains(&"/bogus"), "{errs:#?}");
-        assert!(pointers.iter().any(|p| p.starts_with("/boundaries/top")), "{errs:#?}");
+        assert!(
+            pointers.iter().any(|p| p.starts_with("/boundaries/top")),
+            "{errs:#?}"
+        );
         let nx = errs.iter().find(|e| e.pointer == "/grid/nx").unwrap();
         assert_eq!(nx.value, serde_json::json!("many"));
     }
@@ -1003,7 +1074,8 @@ mod tests {
 
     #[test]
     fn solids_covering_the_domain_are_rejected() {
-        let text = r#"{"grid": {"nx": 4, "ny": 4}, "solids": [{"x0": 0, "y0": 0, "x1": 1, "y1": 1}]}"#;
+        let text =
+            r#"{"grid": {"nx": 4, "ny": 4}, "solids": [{"x0": 0, "y0": 0, "x1": 1, "y1": 1}]}"#;
         let errs = Scene::from_json(text).unwrap_err();
         assert!(errs.iter().any(|e| e.pointer == "/solids"), "{errs:?}");
     }
@@ -1020,11 +1092,20 @@ mod tests {
         let mut v = serde_json::json!({"grid": {"nx": 64}});
         apply_override(&mut v, "grid.nx=32").unwrap();
         apply_override(&mut v, "schemes.g2p=bicubic").unwrap();
-        apply_override(&mut v, "boundaries.top={\"type\":\"wall\",\"velocity\":[2,0]}").unwrap();
+        apply_override(
+            &mut v,
+            "boundaries.top={\"type\":\"wall\",\"velocity\":[2,0]}",
+        )
+        .unwrap();
         let s = Scene::from_value(&v).unwrap();
         assert_eq!(s.grid.nx, 32);
         assert_eq!(s.schemes.g2p, G2pScheme::Bicubic);
-        assert_eq!(s.boundaries.top, Boundary::Wall { velocity: [2.0, 0.0] });
+        assert_eq!(
+            s.boundaries.top,
+            Boundary::Wall {
+                velocity: [2.0, 0.0]
+            }
+        );
         assert!(apply_override(&mut v, "grid.nx.deep=1").is_err());
         assert!(apply_override(&mut v, "novalue").is_err());
     }

@@ -83,6 +83,9 @@ impl CancelToken {
     }
 }
 
+/// A complete window mean: (u faces, v faces, cell pressure, window end time).
+pub type WindowMean = (Vec<f64>, Vec<f64>, Vec<f64>, f64);
+
 /// Running time-window means of the face fields (for `output.average_over`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Averager {
@@ -93,7 +96,7 @@ pub struct Averager {
     pub acc_v: Vec<f64>,
     pub acc_p: Vec<f64>,
     /// Last complete window mean: (u faces, v faces, p, window end time).
-    pub last: Option<(Vec<f64>, Vec<f64>, Vec<f64>, f64)>,
+    pub last: Option<WindowMean>,
     /// max |mean_k - mean_{k-1}| / window over u and v, once two windows are complete.
     pub residual: Option<f64>,
 }
@@ -227,11 +230,22 @@ impl Simulation {
     pub fn restore(cp: &Checkpoint) -> Result<Simulation, SetupError> {
         let mut sim = Simulation::new(&cp.scene)?;
         if cp.u.len() != sim.u.len() || cp.v.len() != sim.v.len() || cp.p.len() != sim.p.len() {
-            return Err(SetupError::Checkpoint("field sizes differ from the scene's grid".into()));
+            return Err(SetupError::Checkpoint(
+                "field sizes differ from the scene's grid".into(),
+            ));
         }
         let n = cp.particles.x.len();
-        if [cp.particles.y.len(), cp.particles.u.len(), cp.particles.v.len()].iter().any(|&m| m != n) {
-            return Err(SetupError::Checkpoint("particle arrays differ in length".into()));
+        if [
+            cp.particles.y.len(),
+            cp.particles.u.len(),
+            cp.particles.v.len(),
+        ]
+        .iter()
+        .any(|&m| m != n)
+        {
+            return Err(SetupError::Checkpoint(
+                "particle arrays differ in length".into(),
+            ));
         }
         sim.parts = cp.particles.clone();
         sim.parts.sort_by_cell(&sim.grid);
@@ -343,7 +357,9 @@ impl Simulation {
             match reference {
                 Reference::Ghia1982 { re } => {
                     for comp in ['u', 'v'] {
-                        let Some(table) = reference::ghia(re, comp) else { continue };
+                        let Some(table) = reference::ghia(re, comp) else {
+                            continue;
+                        };
                         let (mut max, mut sq, mut n) = (0.0f64, 0.0, 0usize);
                         for k in 0..table.coord.len() {
                             if !table.used[k] {
@@ -361,15 +377,23 @@ impl Simulation {
                             n += 1;
                         }
                         m.insert(format!("ghia_{comp}_max_abs{suffix}"), max);
-                        m.insert(format!("ghia_{comp}_rms{suffix}"), (sq / n.max(1) as f64).sqrt());
+                        m.insert(
+                            format!("ghia_{comp}_rms{suffix}"),
+                            (sq / n.max(1) as f64).sqrt(),
+                        );
                     }
                 }
                 Reference::Couette | Reference::Poiseuille => {
                     let (h, nu, t) = (self.grid.height, self.scene.nu(), out.t);
-                    let (name, scale, exact): (&str, f64, Box<dyn Fn(f64) -> f64>) = match reference {
+                    let (name, scale, exact): (&str, f64, Box<dyn Fn(f64) -> f64>) = match reference
+                    {
                         Reference::Couette => {
                             let uw = self.grid.wall_speed(Side::Top);
-                            ("couette_max_err_over_u", uw.abs(), Box::new(move |y| reference::couette(y, t, h, uw, nu)))
+                            (
+                                "couette_max_err_over_u",
+                                uw.abs(),
+                                Box::new(move |y| reference::couette(y, t, h, uw, nu)),
+                            )
                         }
                         _ => {
                             let f = self.scene.body_force[0];
@@ -389,7 +413,10 @@ impl Simulation {
                         let mean = (0..nx).map(|i| fs.u[j * nx + i]).sum::<f64>() / nx as f64;
                         max = max.max((mean - exact(y)).abs());
                     }
-                    m.insert(format!("{name}{suffix}"), max / scale.max(f64::MIN_POSITIVE));
+                    m.insert(
+                        format!("{name}{suffix}"),
+                        max / scale.max(f64::MIN_POSITIVE),
+                    );
                 }
             }
         }
@@ -432,27 +459,48 @@ impl Simulation {
         loop {
             let t_left = stop.t_end - self.clock.time;
             if t_left <= 1e-12 * stop.t_end {
-                return summary(self, Status::Succeeded, None, Some(StopCause::EndTime), format!("reached t_end = {}", stop.t_end));
+                return summary(
+                    self,
+                    Status::Succeeded,
+                    None,
+                    Some(StopCause::EndTime),
+                    format!("reached t_end = {}", stop.t_end),
+                );
             }
             if self.clock.iteration >= stop.max_steps {
-                return summary(self, Status::Succeeded, None, Some(StopCause::MaxSteps), format!("reached max_steps = {}", stop.max_steps));
+                return summary(
+                    self,
+                    Status::Succeeded,
+                    None,
+                    Some(StopCause::MaxSteps),
+                    format!("reached max_steps = {}", stop.max_steps),
+                );
             }
             if monitor.cancelled() {
-                return summary(self, Status::Cancelled, Some(Reason::Cancelled), None, "cancelled".into());
+                return summary(
+                    self,
+                    Status::Cancelled,
+                    Some(Reason::Cancelled),
+                    None,
+                    "cancelled".into(),
+                );
             }
-            if let Some(w) = stop.wall_time_s {
-                if start.elapsed().as_secs_f64() > w {
-                    return summary(
-                        self,
-                        Status::Failed,
-                        Some(Reason::DeadlineExceeded),
-                        None,
-                        format!("wall-time limit of {w} s reached at t = {}", self.clock.time),
-                    );
-                }
+            if let Some(w) = stop.wall_time_s
+                && start.elapsed().as_secs_f64() > w
+            {
+                return summary(
+                    self,
+                    Status::Failed,
+                    Some(Reason::DeadlineExceeded),
+                    None,
+                    format!(
+                        "wall-time limit of {w} s reached at t = {}",
+                        self.clock.time
+                    ),
+                );
             }
             let next = self.clock.iteration + 1;
-            let report = next % every == 0 || next == stop.max_steps;
+            let report = next.is_multiple_of(every) || next == stop.max_steps;
             match self.step_inner(report) {
                 Ok(d) => {
                     let done_time = stop.t_end - self.clock.time <= 1e-12 * stop.t_end;
@@ -472,7 +520,11 @@ impl Simulation {
                             Status::Succeeded,
                             None,
                             Some(StopCause::Steady),
-                            format!("steady: residual below {} at t = {:.4}", stop.steady_tol.unwrap_or(0.0), self.clock.time),
+                            format!(
+                                "steady: residual below {} at t = {:.4}",
+                                stop.steady_tol.unwrap_or(0.0),
+                                self.clock.time
+                            ),
                         );
                     }
                 }
@@ -500,7 +552,9 @@ impl Simulation {
         };
         match &self.averager {
             Some(a) => a.residual.is_some_and(|r| r < tol),
-            None => self.clock.iteration >= 10 && self.last.is_some_and(|d| d.steady_residual < tol),
+            None => {
+                self.clock.iteration >= 10 && self.last.is_some_and(|d| d.steady_residual < tol)
+            }
         }
     }
 }
@@ -521,7 +575,11 @@ pub fn velocity_scale(scene: &Scene) -> f64 {
         let l = scene.domain.width.max(scene.domain.height);
         let h = scene.domain.height.min(scene.domain.width);
         let nu = scene.nu();
-        let visc = if nu > 0.0 { f * h * h / (8.0 * nu) } else { f64::INFINITY };
+        let visc = if nu > 0.0 {
+            f * h * h / (8.0 * nu)
+        } else {
+            f64::INFINITY
+        };
         u = u.max(visc.min((f * l).sqrt() * 10.0));
     }
     if u > 0.0 { u } else { 1.0 }

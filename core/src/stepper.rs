@@ -74,7 +74,9 @@ impl Simulation {
         let dt = match self.scene.time.dt {
             Some(dt) => dt,
             None => {
-                let umax = self.max_particle_speed().max(self.u_ref.min(self.wall_speed_max()));
+                let umax = self
+                    .max_particle_speed()
+                    .max(self.u_ref.min(self.wall_speed_max()));
                 let umax = if umax > 0.0 { umax } else { self.u_ref };
                 let cfl_dt = self.scene.time.cfl * self.grid.h() / umax;
                 let dt = cfl_dt.min(0.5 * self.viscous_limit());
@@ -87,7 +89,11 @@ impl Simulation {
             }
         };
         // never past t_end (steps requested beyond it keep the regular size)
-        if left > 1e-12 * self.scene.stop.t_end { dt.min(left) } else { dt }
+        if left > 1e-12 * self.scene.stop.t_end {
+            dt.min(left)
+        } else {
+            dt
+        }
     }
 
     /// Largest stable explicit viscous step for the scheme in use, T.
@@ -123,7 +129,10 @@ impl Simulation {
     pub fn particle_divergence(&self) -> f64 {
         g2p_interp::max_divergence(
             &self.grid,
-            FacePair { u: &self.u, v: &self.v },
+            FacePair {
+                u: &self.u,
+                v: &self.v,
+            },
             self.scene.schemes.g2p,
             self.scene.schemes.eps,
         )
@@ -143,7 +152,18 @@ impl Simulation {
         let mut ms_viscous = 0.0;
         if schemes.viscous == ViscousScheme::Mps {
             let Workspace { mps, pu, pv, .. } = &mut self.ws;
-            viscous::mps::step(&self.grid, &mut self.parts, mps, &self.u, &self.v, nu, force, dt, pu, pv);
+            viscous::mps::step(
+                &self.grid,
+                &mut self.parts,
+                mps,
+                &self.u,
+                &self.v,
+                nu,
+                force,
+                dt,
+                pu,
+                pv,
+            );
         }
         ms_viscous += ms(t0);
 
@@ -154,11 +174,21 @@ impl Simulation {
         self.ws.v_p2g.copy_from_slice(&self.v);
         match schemes.p2g {
             P2gScheme::Kernel => {
-                p2g_kernel::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g, &mut self.ws.p2g);
+                p2g_kernel::p2g(
+                    &self.grid,
+                    &self.parts,
+                    &mut self.ws.u_p2g,
+                    &mut self.ws.v_p2g,
+                    &mut self.ws.p2g,
+                );
             }
             P2gScheme::RbfMq => {
-                let (_, stencils, fallbacks) =
-                    p2g_rbf::p2g(&self.grid, &self.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g);
+                let (_, stencils, fallbacks) = p2g_rbf::p2g(
+                    &self.grid,
+                    &self.parts,
+                    &mut self.ws.u_p2g,
+                    &mut self.ws.v_p2g,
+                );
                 p2g_info = Some((stencils, fallbacks));
             }
         }
@@ -182,12 +212,20 @@ impl Simulation {
                     .ws
                     .implicit
                     .get_or_insert_with(|| viscous::implicit::ImplicitViscous::new(&self.grid));
-                iv.step(&self.ws.u_p2g, &self.ws.v_p2g, &mut self.ws.u_new, &mut self.ws.v_new, nu, force, dt)
-                    .map_err(|e| StepError {
-                        step: step_no,
-                        reason: Reason::Internal,
-                        message: e.to_string(),
-                    })?;
+                iv.step(
+                    &self.ws.u_p2g,
+                    &self.ws.v_p2g,
+                    &mut self.ws.u_new,
+                    &mut self.ws.v_new,
+                    nu,
+                    force,
+                    dt,
+                )
+                .map_err(|e| StepError {
+                    step: step_no,
+                    reason: Reason::Internal,
+                    message: e.to_string(),
+                })?;
             }
             ViscousScheme::Mps => {
                 self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
@@ -198,24 +236,45 @@ impl Simulation {
 
         // 4. projection
         let t0 = Instant::now();
-        let info = self
-            .pressure
-            .project(&self.grid, &mut self.ws.u_new, &mut self.ws.v_new, &mut self.p, dt, rho);
+        let info = self.pressure.project(
+            &self.grid,
+            &mut self.ws.u_new,
+            &mut self.ws.v_new,
+            &mut self.p,
+            dt,
+            rho,
+        );
         let ms_pressure = ms(t0);
 
         // 5. G2P
         let t0 = Instant::now();
-        for (d, (n, o)) in self.ws.du.iter_mut().zip(self.ws.u_new.iter().zip(&self.ws.u_p2g)) {
+        for (d, (n, o)) in self
+            .ws
+            .du
+            .iter_mut()
+            .zip(self.ws.u_new.iter().zip(&self.ws.u_p2g))
+        {
             *d = n - o;
         }
-        for (d, (n, o)) in self.ws.dv.iter_mut().zip(self.ws.v_new.iter().zip(&self.ws.v_p2g)) {
+        for (d, (n, o)) in self
+            .ws
+            .dv
+            .iter_mut()
+            .zip(self.ws.v_new.iter().zip(&self.ws.v_p2g))
+        {
             *d = n - o;
         }
         let g2p_info = g2p_interp::g2p(
             &self.grid,
             &mut self.parts,
-            FacePair { u: &self.ws.u_new, v: &self.ws.v_new },
-            FacePair { u: &self.ws.du, v: &self.ws.dv },
+            FacePair {
+                u: &self.ws.u_new,
+                v: &self.ws.v_new,
+            },
+            FacePair {
+                u: &self.ws.du,
+                v: &self.ws.dv,
+            },
             schemes.flip,
             schemes.g2p,
             schemes.eps,
@@ -254,9 +313,14 @@ impl Simulation {
             * rho
             * self.grid.dx
             * self.grid.dy
-            * (self.u.iter().map(|x| x * x).sum::<f64>() + self.v.iter().map(|x| x * x).sum::<f64>());
+            * (self.u.iter().map(|x| x * x).sum::<f64>()
+                + self.v.iter().map(|x| x * x).sum::<f64>());
         let umax = self.max_particle_speed();
-        let grid_umax = self.u.iter().chain(&self.v).fold(0.0f64, |m, x| m.max(x.abs()));
+        let grid_umax = self
+            .u
+            .iter()
+            .chain(&self.v)
+            .fold(0.0f64, |m, x| m.max(x.abs()));
         let cfl = dt * umax.max(grid_umax) / self.grid.h();
         let residual = match &self.averager {
             Some(a) => a.residual.unwrap_or(f64::NAN),
@@ -268,7 +332,11 @@ impl Simulation {
             dt,
             kinetic_energy: ke,
             div_grid_max: info.div_after,
-            div_particle_max: if full { self.particle_divergence() } else { f64::NAN },
+            div_particle_max: if full {
+                self.particle_divergence()
+            } else {
+                f64::NAN
+            },
             steady_residual: residual,
             cfl,
             particles: self.parts.len() as u64,
@@ -298,14 +366,21 @@ impl Simulation {
     fn check_blowup(&self, d: &Diagnostics, umax: f64) -> Result<(), StepError> {
         let finite = d.kinetic_energy.is_finite()
             && umax.is_finite()
-            && self.p.iter().zip(&self.grid.solid).all(|(p, &s)| s || p.is_finite());
+            && self
+                .p
+                .iter()
+                .zip(&self.grid.solid)
+                .all(|(p, &s)| s || p.is_finite());
         let exploding = umax > 100.0 * self.u_ref;
         if finite && !exploding {
             return Ok(());
         }
         let visc = self.viscous_limit();
         let cause = if d.dt > visc {
-            format!("dt = {:.3e} exceeds the explicit viscous limit {:.3e}", d.dt, visc)
+            format!(
+                "dt = {:.3e} exceeds the explicit viscous limit {:.3e}",
+                d.dt, visc
+            )
         } else if d.cfl > 1.0 {
             format!("CFL = {:.2} > 1", d.cfl)
         } else {
@@ -334,7 +409,12 @@ impl Simulation {
         let (mx, my) = (1e-6 * g.dx, 1e-6 * g.dy);
         let (px, py) = (g.periodic_x(), g.periodic_y());
         let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
-        (x.par_iter_mut(), y.par_iter_mut(), u.par_iter_mut(), v.par_iter_mut())
+        (
+            x.par_iter_mut(),
+            y.par_iter_mut(),
+            u.par_iter_mut(),
+            v.par_iter_mut(),
+        )
             .into_par_iter()
             .with_min_len(1024)
             .for_each(|(x, y, u, v)| {
@@ -394,7 +474,15 @@ impl Simulation {
             let (i, j) = (c % g.nx, c / g.nx);
             let x = (i as f64 + 0.5) * g.dx;
             let y = (j as f64 + 0.5) * g.dy;
-            let vel = g2p_bilinear::velocity_at(g, FacePair { u: &self.u, v: &self.v }, x, y);
+            let vel = g2p_bilinear::velocity_at(
+                g,
+                FacePair {
+                    u: &self.u,
+                    v: &self.v,
+                },
+                x,
+                y,
+            );
             self.parts.push(x, y, vel[0], vel[1]);
         }
         if removed || !empty.is_empty() {

@@ -9,7 +9,9 @@ fn small_cavity(n: usize) -> Scene {
     let mut s = Scene::default();
     s.grid.nx = n;
     s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
+    s.boundaries.top = Boundary::Wall {
+        velocity: [1.0, 0.0],
+    };
     s.stop.t_end = 0.5;
     s
 }
@@ -20,7 +22,12 @@ fn uniform_velocity_is_transferred_exactly() {
     let mut s = Scene::default();
     s.grid.nx = 12;
     s.grid.ny = 10;
-    for b in [&mut s.boundaries.left, &mut s.boundaries.right, &mut s.boundaries.top, &mut s.boundaries.bottom] {
+    for b in [
+        &mut s.boundaries.left,
+        &mut s.boundaries.right,
+        &mut s.boundaries.top,
+        &mut s.boundaries.bottom,
+    ] {
         *b = Boundary::Periodic;
     }
     s.initial.velocity = [0.3, -0.2];
@@ -31,7 +38,12 @@ fn uniform_velocity_is_transferred_exactly() {
     }
     let p = sim.particles();
     for k in 0..p.len() {
-        assert!((p.u[k] - 0.3).abs() < 1e-12 && (p.v[k] + 0.2).abs() < 1e-12, "particle {k}: {} {}", p.u[k], p.v[k]);
+        assert!(
+            (p.u[k] - 0.3).abs() < 1e-12 && (p.v[k] + 0.2).abs() < 1e-12,
+            "particle {k}: {} {}",
+            p.u[k],
+            p.v[k]
+        );
     }
 }
 
@@ -97,7 +109,11 @@ fn a_step_beyond_the_stable_limit_fails_as_diverged_with_a_cause() {
     assert_eq!(r.status, Status::Failed);
     assert_eq!(r.reason, Some(Reason::Diverged));
     assert!(r.steps < 100, "stopped after {} steps", r.steps);
-    assert!(r.message.contains("viscous limit") || r.message.contains("CFL"), "{}", r.message);
+    assert!(
+        r.message.contains("viscous limit") || r.message.contains("CFL"),
+        "{}",
+        r.message
+    );
     // never NaN fields as a success: the result carries no metrics
     assert!(sim.result(&r, None).metrics.is_empty());
 }
@@ -127,7 +143,12 @@ fn steady_stop_on_window_means() {
     let mut sim = Simulation::new(&s).unwrap();
     let r = sim.run(&mut mlemp_core::NoMonitor);
     assert_eq!(r.status, Status::Succeeded);
-    assert_eq!(r.stopped_by, Some(mlemp_core::StopCause::Steady), "{}", r.message);
+    assert_eq!(
+        r.stopped_by,
+        Some(mlemp_core::StopCause::Steady),
+        "{}",
+        r.message
+    );
     assert!(r.t < 200.0);
 }
 
@@ -135,7 +156,11 @@ fn steady_stop_on_window_means() {
 fn every_shipped_case_validates_and_runs_ten_steps() {
     let dir = format!("{}/../cases", env!("CARGO_MANIFEST_DIR"));
     let mut n = 0;
-    let mut entries: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    let mut entries: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .collect();
     entries.sort();
     for path in entries {
         if path.extension().and_then(|e| e.to_str()) != Some("json") {
@@ -145,10 +170,20 @@ fn every_shipped_case_validates_and_runs_ten_steps() {
         let mut v: Value = serde_json::from_str(&text).unwrap();
         apply_override(&mut v, "stop.max_steps=10").unwrap();
         let scene = Scene::from_value(&v).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
-        assert!(!scene.description.is_empty(), "{}: every case states its Re definition", path.display());
+        assert!(
+            !scene.description.is_empty(),
+            "{}: every case states its Re definition",
+            path.display()
+        );
         let mut sim = Simulation::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let r = sim.run(&mut mlemp_core::NoMonitor);
-        assert_eq!(r.status, Status::Succeeded, "{}: {}", path.display(), r.message);
+        assert_eq!(
+            r.status,
+            Status::Succeeded,
+            "{}: {}",
+            path.display(),
+            r.message
+        );
         assert_eq!(r.steps, 10);
         n += 1;
     }

@@ -8,7 +8,9 @@ fn cavity(n: usize, t_end: f64) -> Scene {
     let mut s = Scene::default();
     s.grid.nx = n;
     s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
+    s.boundaries.top = Boundary::Wall {
+        velocity: [1.0, 0.0],
+    };
     s.stop.t_end = t_end;
     s
 }
@@ -22,13 +24,18 @@ fn check(s: &Scene) -> (Status, Option<Reason>, u64, f64) {
         Status::Succeeded => {
             let f = sim.output_fields();
             for name in ["u", "v", "p"] {
-                assert!(f.fields.get(name).unwrap().iter().all(|x| x.is_finite()), "{name} not finite");
+                assert!(
+                    f.fields.get(name).unwrap().iter().all(|x| x.is_finite()),
+                    "{name} not finite"
+                );
             }
         }
         Status::Failed => {
             assert_eq!(r.reason, Some(Reason::Diverged), "{}", r.message);
             assert!(
-                r.message.contains("CFL") || r.message.contains("viscous limit") || r.message.contains("velocity grew"),
+                r.message.contains("CFL")
+                    || r.message.contains("viscous limit")
+                    || r.message.contains("velocity grew"),
                 "{}",
                 r.message
             );
@@ -85,7 +92,9 @@ fn particle_counts_and_disorder_extremes_recover() {
         s.particles.jitter = jitter;
         s.particles.region = region;
         let (st, _, n, div) = check(&s);
-        println!("per_cell {per_cell} jitter {jitter} region {region:?}: {st:?}, {n} particles, div_particle_max {div:.3}");
+        println!(
+            "per_cell {per_cell} jitter {jitter} region {region:?}: {st:?}, {n} particles, div_particle_max {div:.3}"
+        );
         assert_eq!(st, Status::Succeeded);
         // reseeding fills the empty cells: at least one particle per cell at the end
         assert!(n >= 256, "{n} particles");

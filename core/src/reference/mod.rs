@@ -22,12 +22,19 @@ pub struct Centreline {
 
 /// Data rows of a CSV with `#` comments and one header line.
 fn rows(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut lines = csv.lines().filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty());
+    let mut lines = csv
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty());
     let header = lines
         .next()
         .map(|h| h.split(',').map(|s| s.trim().to_string()).collect())
         .unwrap_or_default();
-    (header, lines.map(|l| l.split(',').map(|s| s.trim().to_string()).collect()).collect())
+    (
+        header,
+        lines
+            .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
+            .collect(),
+    )
 }
 
 fn parse(s: &str) -> f64 {
@@ -103,7 +110,9 @@ pub fn poiseuille(y: f64, t: f64, height: f64, f: f64, nu: f64) -> f64 {
         if decay < 1e-18 || n > 20001 {
             break;
         }
-        s -= 4.0 * f * height * height / (nu * pi.powi(3)) / nf.powi(3) * (nf * pi * y / height).sin() * decay;
+        s -= 4.0 * f * height * height / (nu * pi.powi(3)) / nf.powi(3)
+            * (nf * pi * y / height).sin()
+            * decay;
         n += 2;
     }
     s
@@ -119,7 +128,11 @@ mod tests {
         assert_eq!(u.coord.len(), 17);
         assert_eq!(u.used.iter().filter(|&&b| b).count(), 15);
         let v400 = ghia(400, 'v').unwrap();
-        assert_eq!(v400.used.iter().filter(|&&b| b).count(), 14, "x = 0.9063 is masked");
+        assert_eq!(
+            v400.used.iter().filter(|&&b| b).count(),
+            14,
+            "x = 0.9063 is masked"
+        );
         assert!(ghia(200, 'u').is_none());
     }
 
@@ -130,7 +143,8 @@ mod tests {
         assert!((d(0.1) - 0.474).abs() < 5e-4, "{}", d(0.1));
         assert!((d(0.2) - 0.177).abs() < 5e-4, "{}", d(0.2));
         // Poiseuille centreline ratio 0.615 at 0.1, 0.857 at 0.2, 0.993 at 0.5
-        let r = |tau: f64| poiseuille(0.5, tau, 1.0, 1.0, 1.0) / poiseuille(0.5, 1e9, 1.0, 1.0, 1.0);
+        let r =
+            |tau: f64| poiseuille(0.5, tau, 1.0, 1.0, 1.0) / poiseuille(0.5, 1e9, 1.0, 1.0, 1.0);
         assert!((r(0.1) - 0.615).abs() < 5e-4, "{}", r(0.1));
         assert!((r(0.2) - 0.857).abs() < 5e-4, "{}", r(0.2));
         assert!((r(0.5) - 0.993).abs() < 5e-4, "{}", r(0.5));

@@ -29,10 +29,21 @@ pub fn velocity_at(grid: &MacGrid, f: FacePair<'_>, x: f64, y: f64) -> [f64; 2] 
 
 /// Update the particle velocities from the corrected grid field `new` and the increment `delta`
 /// (= new - field before the viscous/pressure update), blend factor `flip` in [0, 1].
-pub fn g2p(grid: &MacGrid, parts: &mut Particles, new: FacePair<'_>, delta: FacePair<'_>, flip: f64) {
+pub fn g2p(
+    grid: &MacGrid,
+    parts: &mut Particles,
+    new: FacePair<'_>,
+    delta: FacePair<'_>,
+    flip: f64,
+) {
     let pic = 1.0 - flip;
     let Particles { x, y, u, v, .. } = parts;
-    (x.par_iter(), y.par_iter(), u.par_iter_mut(), v.par_iter_mut())
+    (
+        x.par_iter(),
+        y.par_iter(),
+        u.par_iter_mut(),
+        v.par_iter_mut(),
+    )
         .into_par_iter()
         .with_min_len(1024)
         .for_each(|(&x, &y, u, v)| {

@@ -73,7 +73,13 @@ fn splat(
 
 /// Transfer the particle velocities to the faces. `u`, `v` hold the previous grid field on entry
 /// (kept on empty faces) and the transferred field on exit. Returns the number of empty faces.
-pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64], ws: &mut P2gWorkspace) -> usize {
+pub fn p2g(
+    grid: &MacGrid,
+    parts: &Particles,
+    u: &mut [f64],
+    v: &mut [f64],
+    ws: &mut P2gWorkspace,
+) -> usize {
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny, nux, nvy) = (grid.nx, grid.ny, grid.nux, grid.nvy);
     let (px, py) = (grid.periodic_x(), grid.periodic_y());
@@ -84,14 +90,25 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64], ws: 
         Side::Top => grid.top,
     };
     let is_wall = |s: Side| matches!(wall(s), SideKind::Wall { .. });
-    let (bottom_wall, top_wall, left_wall, right_wall) =
-        (is_wall(Side::Bottom), is_wall(Side::Top), is_wall(Side::Left), is_wall(Side::Right));
+    let (bottom_wall, top_wall, left_wall, right_wall) = (
+        is_wall(Side::Bottom),
+        is_wall(Side::Top),
+        is_wall(Side::Left),
+        is_wall(Side::Right),
+    );
     let (ub, ut) = (grid.wall_speed(Side::Bottom), grid.wall_speed(Side::Top));
     let (vl, vr) = (grid.wall_speed(Side::Left), grid.wall_speed(Side::Right));
     let (n_u, n_v) = (grid.n_u(), grid.n_v());
     if ws.blocks.len() != BLOCKS || ws.blocks[0][0].len() != n_u || ws.blocks[0][2].len() != n_v {
         ws.blocks = (0..BLOCKS)
-            .map(|_| [vec![0.0; n_u], vec![0.0; n_u], vec![0.0; n_v], vec![0.0; n_v]])
+            .map(|_| {
+                [
+                    vec![0.0; n_u],
+                    vec![0.0; n_u],
+                    vec![0.0; n_v],
+                    vec![0.0; n_v],
+                ]
+            })
             .collect();
     }
     let rows_per_block = ny.div_ceil(BLOCKS);
@@ -100,10 +117,18 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64], ws: 
     let vidx = |j: usize, i: usize| j * nx + i;
     ws.blocks.par_iter_mut().enumerate().for_each(|(b, buf)| {
         let [su, wu, sv, wv] = buf;
-        for x in su.iter_mut().chain(wu.iter_mut()).chain(sv.iter_mut()).chain(wv.iter_mut()) {
+        for x in su
+            .iter_mut()
+            .chain(wu.iter_mut())
+            .chain(sv.iter_mut())
+            .chain(wv.iter_mut())
+        {
             *x = 0.0;
         }
-        let (r0, r1) = ((b * rows_per_block).min(ny), ((b + 1) * rows_per_block).min(ny));
+        let (r0, r1) = (
+            (b * rows_per_block).min(ny),
+            ((b + 1) * rows_per_block).min(ny),
+        );
         let range = parts.cell_start[r0 * nx]..parts.cell_start[r1 * nx];
         for p in range {
             let (x, y, pu, pv) = (parts.x[p], parts.y[p], parts.u[p], parts.v[p]);
@@ -111,43 +136,88 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64], ws: 
             splat(sv, wv, y / dy, x / dx - 0.5, pv, nvy, py, nx, px, vidx);
             // no-slip mirror images within half a cell of a wall
             if bottom_wall && y < 0.5 * dy {
-                splat(su, wu, x / dx, -y / dy - 0.5, 2.0 * ub - pu, nux, px, ny, false, uidx);
+                splat(
+                    su,
+                    wu,
+                    x / dx,
+                    -y / dy - 0.5,
+                    2.0 * ub - pu,
+                    nux,
+                    px,
+                    ny,
+                    false,
+                    uidx,
+                );
             }
             if top_wall && y > grid.height - 0.5 * dy {
-                splat(su, wu, x / dx, (2.0 * grid.height - y) / dy - 0.5, 2.0 * ut - pu, nux, px, ny, false, uidx);
+                splat(
+                    su,
+                    wu,
+                    x / dx,
+                    (2.0 * grid.height - y) / dy - 0.5,
+                    2.0 * ut - pu,
+                    nux,
+                    px,
+                    ny,
+                    false,
+                    uidx,
+                );
             }
             if left_wall && x < 0.5 * dx {
-                splat(sv, wv, y / dy, -x / dx - 0.5, 2.0 * vl - pv, nvy, py, nx, false, vidx);
+                splat(
+                    sv,
+                    wv,
+                    y / dy,
+                    -x / dx - 0.5,
+                    2.0 * vl - pv,
+                    nvy,
+                    py,
+                    nx,
+                    false,
+                    vidx,
+                );
             }
             if right_wall && x > grid.width - 0.5 * dx {
-                splat(sv, wv, y / dy, (2.0 * grid.width - x) / dx - 0.5, 2.0 * vr - pv, nvy, py, nx, false, vidx);
+                splat(
+                    sv,
+                    wv,
+                    y / dy,
+                    (2.0 * grid.width - x) / dx - 0.5,
+                    2.0 * vr - pv,
+                    nvy,
+                    py,
+                    nx,
+                    false,
+                    vidx,
+                );
             }
         }
     });
     let blocks = &ws.blocks;
-    let finish = |out: &mut [f64], s: usize, w: usize, on_wall: &(dyn Fn(usize) -> bool + Sync)| -> usize {
-        out.par_iter_mut()
-            .enumerate()
-            .with_min_len(1024)
-            .map(|(k, o)| {
-                if on_wall(k) {
-                    *o = 0.0;
-                    return 0;
-                }
-                let (mut sum, mut wsum) = (0.0, 0.0);
-                for blk in blocks {
-                    sum += blk[s][k];
-                    wsum += blk[w][k];
-                }
-                if wsum > 0.0 {
-                    *o = sum / wsum;
-                    0
-                } else {
-                    1
-                }
-            })
-            .sum()
-    };
+    let finish =
+        |out: &mut [f64], s: usize, w: usize, on_wall: &(dyn Fn(usize) -> bool + Sync)| -> usize {
+            out.par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .map(|(k, o)| {
+                    if on_wall(k) {
+                        *o = 0.0;
+                        return 0;
+                    }
+                    let (mut sum, mut wsum) = (0.0, 0.0);
+                    for blk in blocks {
+                        sum += blk[s][k];
+                        wsum += blk[w][k];
+                    }
+                    if wsum > 0.0 {
+                        *o = sum / wsum;
+                        0
+                    } else {
+                        1
+                    }
+                })
+                .sum()
+        };
     let eu = finish(u, 0, 1, &|k| grid.u_face_on_wall(k % nux));
     let ev = finish(v, 2, 3, &|k| grid.v_face_on_wall(k / nx));
     eu + ev

@@ -16,6 +16,7 @@ pub fn stable_dt(grid: &MacGrid, nu: f64) -> f64 {
 }
 
 /// Write `u + dt (nu lap u + f)` into `out_u`, `out_v` (`force` = body force per unit mass).
+#[allow(clippy::too_many_arguments)]
 pub fn step(
     grid: &MacGrid,
     u: &[f64],

@@ -54,11 +54,16 @@ impl Component {
             .map_err(|e| ImplicitError(format!("{e:?}")))?;
         if self.symbolic.is_none() {
             self.symbolic = Some(
-                SymbolicLlt::try_new(a.symbolic(), FaerSide::Lower).map_err(|e| ImplicitError(format!("{e:?}")))?,
+                SymbolicLlt::try_new(a.symbolic(), FaerSide::Lower)
+                    .map_err(|e| ImplicitError(format!("{e:?}")))?,
             );
         }
-        let sym = self.symbolic.clone().ok_or_else(|| ImplicitError("no symbolic".into()))?;
-        let llt = Llt::try_new_with_symbolic(sym, a.as_ref(), FaerSide::Lower).map_err(|e| ImplicitError(format!("{e:?}")))?;
+        let sym = self
+            .symbolic
+            .clone()
+            .ok_or_else(|| ImplicitError("no symbolic".into()))?;
+        let llt = Llt::try_new_with_symbolic(sym, a.as_ref(), FaerSide::Lower)
+            .map_err(|e| ImplicitError(format!("{e:?}")))?;
         if self.cache.len() >= CACHE {
             self.cache.remove(0);
         }
@@ -66,14 +71,22 @@ impl Component {
         Ok(self.cache.len() - 1)
     }
 
-    fn solve(&mut self, input: &[f64], out: &mut [f64], dt_nu: f64, dt_f: f64) -> Result<(), ImplicitError> {
+    fn solve(
+        &mut self,
+        input: &[f64],
+        out: &mut [f64],
+        dt_nu: f64,
+        dt_f: f64,
+    ) -> Result<(), ImplicitError> {
         use faer::linalg::solvers::Solve;
         let k = self.factor(dt_nu)?;
         for (r, &f) in self.faces.iter().enumerate() {
             self.rhs[r] = input[f] + dt_f + dt_nu * self.ghost_rhs[r];
         }
         let n = self.rhs.len();
-        self.cache[k].1.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
+        self.cache[k]
+            .1
+            .solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
         out.iter_mut().for_each(|o| *o = 0.0);
         for (r, &f) in self.faces.iter().enumerate() {
             out[f] = self.rhs[r];
@@ -262,13 +275,18 @@ mod tests {
         s.grid.ny = 8;
         s.boundaries.left = Boundary::Periodic;
         s.boundaries.right = Boundary::Periodic;
-        s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
+        s.boundaries.top = Boundary::Wall {
+            velocity: [1.0, 0.0],
+        };
         let g = MacGrid::from_scene(&s).unwrap();
         let mut iv = ImplicitViscous::new(&g);
-        let u: Vec<f64> = (0..g.n_u()).map(|f| ((f / g.nux) as f64 + 0.5) * g.dy).collect();
+        let u: Vec<f64> = (0..g.n_u())
+            .map(|f| ((f / g.nux) as f64 + 0.5) * g.dy)
+            .collect();
         let v = vec![0.0; g.n_v()];
         let (mut ou, mut ov) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
-        iv.step(&u, &v, &mut ou, &mut ov, 0.1, [0.0, 0.0], 10.0).unwrap();
+        iv.step(&u, &v, &mut ou, &mut ov, 0.1, [0.0, 0.0], 10.0)
+            .unwrap();
         for (a, b) in ou.iter().zip(&u) {
             assert!((a - b).abs() < 1e-12, "{a} {b}");
         }
@@ -287,8 +305,12 @@ mod agreement {
         let mut s = Scene::default();
         s.grid.nx = 7;
         s.grid.ny = 5;
-        s.boundaries.top = Boundary::Wall { velocity: [1.0, 0.0] };
-        s.boundaries.left = Boundary::Wall { velocity: [0.0, 0.5] };
+        s.boundaries.top = Boundary::Wall {
+            velocity: [1.0, 0.0],
+        };
+        s.boundaries.left = Boundary::Wall {
+            velocity: [0.0, 0.5],
+        };
         let g = MacGrid::from_scene(&s).unwrap();
         let mut rng = SplitMix64(3);
         let mut u: Vec<f64> = (0..g.n_u()).map(|_| rng.next_f64()).collect();
@@ -309,11 +331,21 @@ mod agreement {
         let (mut eu, mut ev) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
         super::super::grid::step(&g, &u, &v, &mut eu, &mut ev, 1.0, [0.3, 0.2], dt);
         let (mut iu, mut iv) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
-        ImplicitViscous::new(&g).step(&u, &v, &mut iu, &mut iv, 1.0, [0.3, 0.2], dt).unwrap();
+        ImplicitViscous::new(&g)
+            .step(&u, &v, &mut iu, &mut iv, 1.0, [0.3, 0.2], dt)
+            .unwrap();
         // the two agree to O(dt^2): the difference is tiny against the O(dt) change itself
-        let change = eu.iter().zip(&u).chain(ev.iter().zip(&v)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let change = eu
+            .iter()
+            .zip(&u)
+            .chain(ev.iter().zip(&v))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         for (k, (a, b)) in eu.iter().zip(&iu).chain(ev.iter().zip(&iv)).enumerate() {
-            assert!((a - b).abs() < 1e-3 * change, "face {k}: {a} {b} (change {change})");
+            assert!(
+                (a - b).abs() < 1e-3 * change,
+                "face {k}: {a} {b} (change {change})"
+            );
         }
     }
 }

@@ -5,4 +5,3 @@
 pub mod grid;
 pub mod implicit;
 pub mod mps;
-

@@ -36,11 +36,7 @@ pub struct MpsConstants {
 }
 
 fn weight(r: f64, re: f64, rmin: f64) -> f64 {
-    if r >= re {
-        0.0
-    } else {
-        re / r.max(rmin) - 1.0
-    }
+    if r >= re { 0.0 } else { re / r.max(rmin) - 1.0 }
 }
 
 impl MpsConstants {
@@ -74,7 +70,11 @@ impl MpsConstants {
 /// (measured spectral radius 3.887 / l0^2 for re = 2.1 l0: limit 0.515 l0^2 / nu), T. The
 /// adaptive step takes half of it, the report's budget `nu dt / l0^2 <= 0.25`.
 pub fn stable_dt(l0: f64, nu: f64) -> f64 {
-    if nu <= 0.0 { f64::INFINITY } else { 0.5 * l0 * l0 / nu }
+    if nu <= 0.0 {
+        f64::INFINITY
+    } else {
+        0.5 * l0 * l0 / nu
+    }
 }
 
 /// Apply the MPS viscous step (and the body force) to the particle velocities in place.
@@ -159,7 +159,12 @@ pub fn step(
         .enumerate()
         .with_min_len(512)
         .for_each(|(i, (ou, ov))| {
-            let (xi, yi, ui, vi) = (parts_ref.x[i], parts_ref.y[i], parts_ref.u[i], parts_ref.v[i]);
+            let (xi, yi, ui, vi) = (
+                parts_ref.x[i],
+                parts_ref.y[i],
+                parts_ref.u[i],
+                parts_ref.v[i],
+            );
             let ci = ((xi / grid.dx).floor() as isize).clamp(0, nx - 1);
             let cj = ((yi / grid.dy).floor() as isize).clamp(0, ny - 1);
             let (mut su, mut sv) = (0.0, 0.0);
