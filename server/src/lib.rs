@@ -81,6 +81,7 @@ pub async fn start_with_shutdown(
         threads: cfg.threads(),
         max_queue: cfg.max_queue,
         checkpoint_every: cfg.checkpoint_every,
+        panic_after_step: None,
     };
     let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, StartError> {
         let store: Arc<dyn store::Store> = Arc::new(store::RedbStore::open(&dir)?);

@@ -5,108 +5,11 @@
 
 use mlemp_core::{Monitor, Scene, Simulation};
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+mod common;
+
+use common::{THREADS, get_json, http, spawn};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-const THREADS: usize = 2;
-
-/// One HTTP/1.1 request (Connection: close); (status, body).
-fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Vec<u8>) {
-    let mut s = TcpStream::connect(addr).expect("connect");
-    s.set_read_timeout(Some(Duration::from_secs(30))).ok();
-    let body = body
-        .map(|b| serde_json::to_vec(b).unwrap())
-        .unwrap_or_default();
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
-        body.len()
-    );
-    s.write_all(head.as_bytes()).unwrap();
-    s.write_all(&body).unwrap();
-    let mut raw = Vec::new();
-    s.read_to_end(&mut raw).unwrap();
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .expect("headers end");
-    let head = String::from_utf8_lossy(&raw[..split]).to_string();
-    let status: u16 = head.split_whitespace().nth(1).unwrap().parse().unwrap();
-    let mut body = raw[split + 4..].to_vec();
-    if head
-        .to_ascii_lowercase()
-        .contains("transfer-encoding: chunked")
-    {
-        body = dechunk(&body);
-    }
-    (status, body)
-}
-
-fn dechunk(mut b: &[u8]) -> Vec<u8> {
-    let mut out = Vec::new();
-    while let Some(eol) = b.windows(2).position(|w| w == b"\r\n") {
-        let n = usize::from_str_radix(std::str::from_utf8(&b[..eol]).unwrap().trim(), 16).unwrap();
-        if n == 0 {
-            break;
-        }
-        out.extend_from_slice(&b[eol + 2..eol + 2 + n]);
-        b = &b[eol + 2 + n + 2..];
-    }
-    out
-}
-
-fn get_json(addr: &str, path: &str) -> Value {
-    let (s, b) = http(addr, "GET", path, None);
-    assert_eq!(s, 200, "GET {path}: {}", String::from_utf8_lossy(&b));
-    serde_json::from_slice(&b).unwrap()
-}
-
-struct Proc {
-    child: Child,
-    addr: String,
-}
-
-impl Drop for Proc {
-    /// A failing assertion must not leave the server running (it holds the test's stderr).
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-fn spawn(dir: &std::path::Path) -> Proc {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mlemp-server"))
-        .args([
-            "--bind",
-            "127.0.0.1:0",
-            "--workers",
-            "1",
-            "--threads",
-            &THREADS.to_string(),
-            "--checkpoint-every",
-            "10",
-        ])
-        .arg("--data-dir")
-        .arg(dir)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("spawn mlemp-server");
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    let addr = loop {
-        let line = lines.next().expect("server prints its address").unwrap();
-        if let Some(a) = line.strip_prefix("mlemp-server listening on http://") {
-            break a.trim().to_string();
-        }
-    };
-    // keep draining stdout so the child never blocks on a full pipe
-    std::thread::spawn(move || for _ in lines {});
-    Proc { child, addr }
-}
 
 fn scene(t_end: f64, seed: u64) -> Value {
     let text = std::fs::read_to_string(concat!(
@@ -157,7 +60,7 @@ fn wait(addr: &str, id: &str, pred: impl Fn(&Value) -> bool, secs: u64) -> Value
 #[test]
 fn sigkill_mid_run_then_restart_loses_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let mut p = spawn(dir.path());
+    let mut p = spawn(dir.path(), &[]);
     let scenes = [scene(0.5, 1), scene(30.0, 2), scene(0.5, 3)];
     let mut ids = Vec::new();
     for s in &scenes {
@@ -199,7 +102,7 @@ fn sigkill_mid_run_then_restart_loses_nothing() {
     p.child.kill().expect("SIGKILL");
     p.child.wait().unwrap();
 
-    let mut p = spawn(dir.path());
+    let mut p = spawn(dir.path(), &[]);
     let list = get_json(&p.addr, "/v1/jobs");
     let listed: Vec<&str> = list["jobs"]
         .as_array()

@@ -106,6 +106,14 @@ impl Monitor for JobMonitor<'_> {
 
     fn after_step(&mut self, sim: &Simulation) {
         let clock = sim.clock();
+        if self
+            .mgr
+            .cfg
+            .panic_after_step
+            .is_some_and(|n| clock.iteration >= n)
+        {
+            panic!("injected fault at step {}", clock.iteration);
+        }
         {
             let mut st = lock(&self.live.state);
             st.job.progress = Progress {

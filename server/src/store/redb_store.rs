@@ -15,6 +15,9 @@ const FILES: TableDefinition<&str, &[u8]> = TableDefinition::new("files");
 const CHECKPOINTS: TableDefinition<&str, &[u8]> = TableDefinition::new("checkpoints");
 const IDEMPOTENCY: TableDefinition<&str, &[u8]> = TableDefinition::new("idempotency");
 
+/// Page cache of the store, bytes.
+const CACHE_BYTES: usize = 64 << 20;
+
 fn e(err: impl std::fmt::Display) -> StoreError {
     StoreError(err.to_string())
 }
@@ -45,7 +48,10 @@ impl RedbStore {
         std::fs::create_dir_all(dir)
             .map_err(|err| StoreError(format!("creating {}: {err}", dir.display())))?;
         let path = dir.join("mlemp.redb");
-        let db = Database::create(&path)
+        // redb's default page cache is 1 GiB; the server reads few pages per request
+        let db = Database::builder()
+            .set_cache_size(CACHE_BYTES)
+            .create(&path)
             .map_err(|err| StoreError(format!("opening {}: {err}", path.display())))?;
         let txn = db.begin_write().map_err(e)?;
         for t in [JOBS, SCENES, FILES, CHECKPOINTS, IDEMPOTENCY] {
