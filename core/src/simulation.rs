@@ -546,6 +546,15 @@ impl Simulation {
         self.step_inner(true)
     }
 
+    /// Advance one step as [`Simulation::run`] does between reported records: the
+    /// particle-divergence diagnostic is not computed (NaN in the returned record).
+    ///
+    /// # Errors
+    /// As [`Simulation::step`].
+    pub fn advance(&mut self) -> Result<Diagnostics, StepError> {
+        self.step_inner(false)
+    }
+
     fn is_steady(&self) -> bool {
         let Some(tol) = self.scene.stop.steady_tol else {
             return false;
