@@ -126,6 +126,18 @@ pub async fn start_with_shutdown(
         tokio::task::spawn_blocking(move || j.shutdown())
             .await
             .map_err(std::io::Error::other)?;
+        // upgraded websocket connections outlive `serve`: wait (bounded) until they have let go
+        // of the state, so the store is closed when this task ends and a new server can open it
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while Arc::strong_count(&jobs) > 1 && std::time::Instant::now() < deadline {
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+        if Arc::strong_count(&jobs) > 1 {
+            tracing::warn!(
+                "connections still hold the job system after 10 s; the store closes when they end"
+            );
+        }
+        drop(jobs);
         served
     });
     Ok(Server {

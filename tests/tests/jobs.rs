@@ -179,3 +179,43 @@ async fn pagination_walks_every_job_newest_first() {
     assert_eq!(seen, ids);
     srv.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn graceful_shutdown_checkpoints_the_running_job_and_restart_resumes_it() {
+    let srv = TestServer::start().await;
+    let id = srv.submit_ok(&cavity(24, 1e4)).await;
+    loop {
+        let j = srv.wait_for(&id, &["running"], 30).await;
+        if j["progress"]["step"].as_u64().unwrap() >= 3 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    // a websocket subscriber is told the server is going away
+    let (mut ws, _) =
+        tokio_tungstenite::connect_async(format!("{}/v1/jobs/{id}/events", srv.ws_base))
+            .await
+            .unwrap();
+    let dir = srv.stop().await;
+    let mut code = None;
+    while let Some(Ok(m)) = futures_util::StreamExt::next(&mut ws).await {
+        if let tokio_tungstenite::tungstenite::Message::Close(f) = m {
+            code = f.map(|f| u16::from(f.code));
+            break;
+        }
+    }
+    assert_eq!(code, Some(1001));
+    let srv = TestServer::start_in(dir, |_| {}).await;
+    let j = srv.job(&id).await;
+    assert_eq!(j["restarts"], 1, "{j}");
+    assert_eq!(j["restart"]["from"], "checkpoint", "{j}");
+    assert!(j["restart"]["step"].as_u64().unwrap() >= 3);
+    srv.wait_for(&id, &["running"], 30).await;
+    srv.http
+        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .send()
+        .await
+        .unwrap();
+    srv.wait_for(&id, &["cancelled"], 30).await;
+    srv.stop().await;
+}
