@@ -1,9 +1,15 @@
 //! mlemp-client: run scenes locally, validate them (and, later, submit them to a server).
 
 mod bench;
+mod compare;
+mod fields_cmd;
+mod http;
 mod interp_study;
+mod jobs;
 mod run;
 mod rundir;
+mod submit;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,7 +43,49 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
+    /// Validate a scene locally, submit it to a server and print the job id; with --wait follow
+    /// it and download its run directory.
+    #[command(after_help = SUBMIT_HELP)]
+    Submit(submit::SubmitArgs),
+    /// Follow a job's progress until it ends.
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    Watch(jobs::WatchArgs),
+    /// Show one job.
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    Status(jobs::IdArgs),
+    /// List jobs, newest first.
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    List(jobs::ListArgs),
+    /// Cancel a job (idempotent; a finished job is left as it is).
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    Cancel(jobs::IdArgs),
+    /// Download a job's fields as JSON, NumPy .npy or legacy VTK.
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    Fields(fields_cmd::FieldsArgs),
+    /// Show a finished job's result.json (status, metrics, probes).
+    #[command(after_help = http::EXIT_CODES_HELP)]
+    Result(jobs::IdArgs),
+    /// Compare a run directory's error metrics with a tolerance (exit 1 beyond it).
+    Compare(compare::CompareArgs),
 }
+
+const SUBMIT_HELP: &str = "Examples:
+  mlemp-client submit cases/cavity-re100.json
+  mlemp-client submit cases/cavity-re100.json --set grid.nx=32 --set grid.ny=32 --wait --out runs/c32
+  MLEMP_SERVER=http://host:8080 MLEMP_TOKEN=secret mlemp-client submit cases/couette-re100.json --wait
+
+Ctrl-C while waiting asks (on a terminal) whether to cancel the job; --cancel-on-interrupt
+cancels without asking; on a non-terminal the job is left running (exit 130).
+
+Exit codes:
+  0    the job succeeded (or, without --wait, was accepted)
+  1    the job failed (diverged, deadline exceeded, unsupported, internal)
+  2    invalid scene (checked locally, or 422 from the server)
+  3    the job was cancelled
+  4    the server could not be reached
+  5    401/403: missing or wrong token (--token / MLEMP_TOKEN)
+  6    other errors: queue full, bad response, I/O
+  130  interrupted (Ctrl-C); the job keeps running on the server";
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -61,5 +109,13 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Command::Submit(a) => submit::submit(&a),
+        Command::Watch(a) => jobs::watch(&a),
+        Command::Status(a) => jobs::status(&a),
+        Command::List(a) => jobs::list(&a),
+        Command::Cancel(a) => jobs::cancel(&a),
+        Command::Fields(a) => fields_cmd::fields(&a),
+        Command::Result(a) => jobs::result(&a),
+        Command::Compare(a) => compare::compare(&a),
     }
 }

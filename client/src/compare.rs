@@ -1,0 +1,113 @@
+//! `mlemp-client compare DIR [--tolerance X]`: the run's errors against its reference
+//! (result.json `metrics`, computed by the core), as a table; non-zero exit beyond tolerance.
+
+use clap::Args;
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// Run directory (from `run --out` or `submit --wait --out`).
+    pub dir: PathBuf,
+    /// Largest accepted maximum error (metrics named `*_max_abs*` or `*_max_err*`, in units of
+    /// the reference velocity scale).
+    #[arg(long, default_value_t = 0.05)]
+    pub tolerance: f64,
+    /// Print the table as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A metric that is a maximum error, checked against the tolerance.
+pub fn is_max_error(name: &str) -> bool {
+    name.contains("max_abs") || name.contains("max_err")
+}
+
+/// Rows (name, value, checked, within tolerance).
+pub fn rows(result: &Value, tol: f64) -> Vec<(String, f64, bool, bool)> {
+    let Some(m) = result.get("metrics").and_then(Value::as_object) else {
+        return Vec::new();
+    };
+    m.iter()
+        .filter_map(|(k, v)| {
+            let x = v.as_f64()?;
+            let checked = is_max_error(k);
+            // NaN is never within tolerance
+            let ok = !checked || x.abs() <= tol;
+            Some((k.clone(), x, checked, ok))
+        })
+        .collect()
+}
+
+pub fn compare(a: &CompareArgs) -> ExitCode {
+    let p = a.dir.join("result.json");
+    let text = match std::fs::read_to_string(&p) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read {}: {e}", p.display());
+            return ExitCode::from(6);
+        }
+    };
+    let result: Value = match serde_json::from_str(&text) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: {} is not JSON: {e}", p.display());
+            return ExitCode::from(6);
+        }
+    };
+    if !(a.tolerance >= 0.0) {
+        eprintln!("error: --tolerance must be a non-negative number");
+        return ExitCode::from(6);
+    }
+    let rows = rows(&result, a.tolerance);
+    let checked = rows.iter().filter(|r| r.2).count();
+    let bad = rows.iter().filter(|r| !r.3).count();
+    if a.json {
+        let arr: Vec<Value> = rows
+            .iter()
+            .map(|(k, v, c, ok)| {
+                serde_json::json!({ "metric": k, "value": v, "checked": c, "ok": ok })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "tolerance": a.tolerance, "metrics": arr, "failed": bad
+            }))
+            .unwrap_or_default()
+        );
+    } else {
+        let reference = result
+            .pointer("/metrics")
+            .map(|_| ())
+            .and_then(|()| std::fs::read_to_string(a.dir.join("scene.json")).ok())
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .and_then(|s| s.pointer("/output/reference").cloned())
+            .map(|r| r.to_string())
+            .unwrap_or_else(|| "none".into());
+        println!("{}: reference {reference}", a.dir.display());
+        if rows.is_empty() {
+            println!("  no metrics in result.json (the case has no reference)");
+        } else {
+            println!("  {:<36} {:>12} {:>10}  CHECK", "METRIC", "VALUE", "TOL");
+            for (k, v, c, ok) in &rows {
+                let (tol, verdict) = if *c {
+                    (
+                        format!("{:.4}", a.tolerance),
+                        if *ok { "ok" } else { "EXCEEDS" },
+                    )
+                } else {
+                    ("-".into(), "-")
+                };
+                println!("  {k:<36} {v:>12.6} {tol:>10}  {verdict}");
+            }
+        }
+        println!("{checked} checked, {bad} beyond tolerance {}", a.tolerance);
+    }
+    if bad > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}

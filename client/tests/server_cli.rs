@@ -1,0 +1,458 @@
+//! End-to-end tests of the server-facing commands: a real `mlemp-server` in this process on
+//! 127.0.0.1:0, the `mlemp-client` binary as a child process (stdout/stderr are pipes, so the
+//! non-terminal output path is what runs).
+
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const THREADS: usize = 2;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mlemp-client"));
+    c.current_dir(workspace());
+    c.env_remove("MLEMP_SERVER").env_remove("MLEMP_TOKEN");
+    c
+}
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+struct Srv {
+    url: String,
+    server: Option<mlemp_server::Server>,
+    rt: tokio::runtime::Runtime,
+    _dir: tempfile::TempDir,
+}
+
+impl Srv {
+    fn start(f: impl FnOnce(&mut mlemp_server::Config)) -> Srv {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let mut cfg = mlemp_server::Config::with_data_dir(dir.path());
+        cfg.threads = Some(THREADS);
+        f(&mut cfg);
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()
+            .expect("runtime");
+        let server = rt
+            .block_on(mlemp_server::start(cfg))
+            .expect("server starts");
+        Srv {
+            url: format!("http://{}", server.addr),
+            server: Some(server),
+            rt,
+            _dir: dir,
+        }
+    }
+}
+
+impl Drop for Srv {
+    fn drop(&mut self) {
+        if let Some(s) = self.server.take() {
+            let _ = self.rt.block_on(s.stop());
+        }
+    }
+}
+
+/// The small cavity of these tests: 16x16, t_end 0.5, no averaging window, no steady stop.
+const SMALL: [&str; 5] = [
+    "grid.nx=16",
+    "grid.ny=16",
+    "stop.t_end=0.5",
+    "output.average_over=null",
+    "stop.steady_tol=null",
+];
+
+fn sets(extra: &[&str]) -> Vec<String> {
+    SMALL
+        .iter()
+        .chain(extra)
+        .flat_map(|s| ["--set".to_string(), s.to_string()])
+        .collect()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn no_control(bytes: &[u8]) -> bool {
+    String::from_utf8_lossy(bytes)
+        .chars()
+        .all(|c| c == '\n' || !c.is_control())
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).expect("read")).expect("json")
+}
+
+#[test]
+fn submit_wait_equals_local_run_and_job_commands_work() {
+    let srv = Srv::start(|_| {});
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let remote = tmp.path().join("remote");
+    let local = tmp.path().join("local");
+    let o = bin()
+        .arg("submit")
+        .arg("cases/cavity-re100.json")
+        .args(sets(&[]))
+        .args(["--wait", "--server", &srv.url, "--out"])
+        .arg(&remote)
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // not a terminal: plain progress lines, no escapes or carriage returns
+    assert!(no_control(&o.stdout), "{}", text(&o));
+    assert!(no_control(&o.stderr), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("step "), "{}", text(&o));
+    assert!(out.contains("succeeded"), "{}", text(&o));
+    let id = out
+        .lines()
+        .find_map(|l| l.strip_prefix("submitted job "))
+        .and_then(|l| l.split_whitespace().next())
+        .expect("job id line")
+        .to_string();
+
+    let o = bin()
+        .arg("run")
+        .arg("cases/cavity-re100.json")
+        .args(sets(&[]))
+        .args(["--threads", &THREADS.to_string(), "--quiet", "--out"])
+        .arg(&local)
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+
+    for f in mlemp_core::output::RUN_FILES {
+        assert!(remote.join(f).is_file(), "{f} downloaded");
+    }
+    for f in [
+        "scene.json",
+        "fields.json",
+        "fields.vtk",
+        "u.npy",
+        "v.npy",
+        "p.npy",
+    ] {
+        let a = std::fs::read(remote.join(f)).expect("remote file");
+        let b = std::fs::read(local.join(f)).expect("local file");
+        assert!(a == b, "{f} differs between submit --wait and run");
+    }
+    let (ra, rb) = (
+        read_json(&remote.join("result.json")),
+        read_json(&local.join("result.json")),
+    );
+    for k in ["status", "steps", "t", "metrics", "probes", "last"] {
+        if k == "last" {
+            // timings differ; the physics does not
+            for q in ["step", "t", "kinetic_energy", "steady_residual", "cfl"] {
+                assert_eq!(ra[k][q], rb[k][q], "result.json last.{q}");
+            }
+        } else {
+            assert_eq!(ra[k], rb[k], "result.json {k}");
+        }
+    }
+    assert!(
+        ra["metrics"]
+            .as_object()
+            .is_some_and(|m| m.contains_key("ghia_u_max_abs")),
+        "{ra}"
+    );
+
+    // status / list / result / fields against the finished job
+    let o = bin()
+        .args(["status", &id, "--json", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let job: Value = serde_json::from_slice(&o.stdout).expect("status --json");
+    assert_eq!(job["status"], "succeeded");
+    let o = bin()
+        .args(["status", &id, "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("succeeded"));
+
+    let o = bin()
+        .args([
+            "list",
+            "--json",
+            "--status",
+            "succeeded",
+            "--server",
+            &srv.url,
+        ])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let list: Value = serde_json::from_slice(&o.stdout).expect("list --json");
+    assert!(
+        list.as_array()
+            .is_some_and(|a| a.iter().any(|j| j["id"] == id.as_str()))
+    );
+    let o = bin()
+        .args(["list", "--status", "failed", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "no jobs");
+
+    let o = bin()
+        .args(["result", &id, "--json", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("result --json");
+    assert_eq!(r["metrics"], ra["metrics"]);
+
+    let npy = tmp.path().join("u.npy");
+    let o = bin()
+        .args([
+            "fields", &id, "--format", "npy", "--name", "u", "--server", &srv.url,
+        ])
+        .arg("-o")
+        .arg(&npy)
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(std::fs::read(&npy).ok() == std::fs::read(local.join("u.npy")).ok());
+    let o = bin()
+        .args(["fields", &id, "--format", "vtk", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(Some(o.stdout) == std::fs::read(local.join("fields.vtk")).ok());
+
+    // compare: within a generous tolerance, beyond a tiny one
+    let o = bin()
+        .arg("compare")
+        .arg(&remote)
+        .args(["--tolerance", "10"])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ghia_u_max_abs"));
+    let o = bin()
+        .arg("compare")
+        .arg(&remote)
+        .args(["--tolerance", "1e-9"])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+
+    // unknown job: exit 6
+    let o = bin()
+        .args(["status", "nope", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(6), "{}", text(&o));
+}
+
+#[test]
+fn invalid_scene_exits_2_with_pointers() {
+    // locally: no server needed, every error listed by pointer
+    let o = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(["--set", "grid.nx=-3", "--set", "fluid.viscosity=\"x\""])
+        .args(["--server", "http://127.0.0.1:9"])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("/grid/nx"), "{}", text(&o));
+    assert!(err.contains("/fluid/viscosity"), "{}", text(&o));
+}
+
+#[test]
+fn server_side_422_exits_2() {
+    let srv = Srv::start(|c| c.max_cells = 100);
+    let o = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(sets(&[]))
+        .args(["--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/grid"));
+}
+
+#[test]
+fn unreachable_server_exits_4() {
+    let port = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        l.local_addr().expect("addr").port()
+    };
+    let url = format!("http://127.0.0.1:{port}");
+    for args in [
+        vec!["submit", "cases/cavity-re100.json", "--wait"],
+        vec!["list"],
+        vec!["status", "x"],
+    ] {
+        let o = bin()
+            .args(&args)
+            .args(["--server", &url])
+            .output()
+            .expect("spawn");
+        assert_eq!(o.status.code(), Some(4), "{args:?}: {}", text(&o));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("cannot reach"));
+    }
+}
+
+#[test]
+fn token_401_exits_5() {
+    let srv = Srv::start(|c| c.token = Some("s3cret".into()));
+    for tok in [None, Some("wrong")] {
+        let mut c = bin();
+        c.args(["submit", "cases/cavity-re100.json"])
+            .args(sets(&[]))
+            .args(["--server", &srv.url]);
+        if let Some(t) = tok {
+            c.env("MLEMP_TOKEN", t);
+        }
+        let o = c.output().expect("spawn");
+        assert_eq!(o.status.code(), Some(5), "{tok:?}: {}", text(&o));
+        let o = bin()
+            .args(["list", "--server", &srv.url])
+            .output()
+            .expect("spawn");
+        assert_eq!(o.status.code(), Some(5), "{}", text(&o));
+    }
+    let o = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(sets(&[]))
+        .args([
+            "--wait", "--quiet", "--server", &srv.url, "--token", "s3cret",
+        ])
+        .arg("--out")
+        .arg(tempfile::tempdir().expect("tempdir").path())
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+#[test]
+fn diverging_job_exits_1() {
+    let srv = Srv::start(|_| {});
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let o = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(sets(&[
+            "time={\"dt\":0.8}",
+            "schemes.viscous=grid",
+            "stop.t_end=50",
+        ]))
+        .args(["--wait", "--server", &srv.url, "--out"])
+        .arg(tmp.path())
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("diverged"),
+        "{}",
+        text(&o)
+    );
+    assert!(no_control(&o.stdout) && no_control(&o.stderr));
+}
+
+/// A long job: 64x64 to t = 1000.
+fn long_sets() -> Vec<String> {
+    [
+        "grid.nx=64",
+        "grid.ny=64",
+        "stop.t_end=1000",
+        "stop.steady_tol=null",
+    ]
+    .iter()
+    .flat_map(|s| ["--set".to_string(), s.to_string()])
+    .collect()
+}
+
+/// Spawn `submit --wait` on a long job, wait for its first progress line, send SIGINT.
+fn interrupt(srv: &Srv, extra: &[&str]) -> (Output, String) {
+    let mut child = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(long_sets())
+        .args(["--wait", "--server", &srv.url])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut lines = BufReader::new(stdout).lines();
+    let mut seen = String::new();
+    let mut id = String::new();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(60) {
+        let Some(Ok(l)) = lines.next() else { break };
+        seen.push_str(&l);
+        seen.push('\n');
+        if let Some(rest) = l.strip_prefix("submitted job ") {
+            id = rest.split_whitespace().next().unwrap_or("").to_string();
+        }
+        if l.starts_with("step ") {
+            break;
+        }
+    }
+    assert!(!id.is_empty(), "no job id in: {seen}");
+    // the websocket is open and the Ctrl-C handler installed once progress is printed
+    std::thread::sleep(Duration::from_millis(300));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(k.success());
+    for l in lines.map_while(Result::ok) {
+        seen.push_str(&l);
+        seen.push('\n');
+    }
+    let mut o = child.wait_with_output().expect("wait");
+    o.stdout = seen.into_bytes();
+    (o, id)
+}
+
+#[test]
+fn cancel_on_interrupt_exits_3() {
+    let srv = Srv::start(|_| {});
+    let (o, id) = interrupt(&srv, &["--cancel-on-interrupt"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let o = bin()
+        .args(["status", &id, "--json", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    let job: Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(job["status"], "cancelled");
+}
+
+#[test]
+fn interrupt_on_non_tty_leaves_job_running_and_cancel_then_watch_exits_3() {
+    let srv = Srv::start(|_| {});
+    let (o, id) = interrupt(&srv, &[]);
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+    let o = bin()
+        .args(["status", &id, "--json", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    let job: Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(job["status"], "running", "{job}");
+    let o = bin()
+        .args(["cancel", &id, "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = bin()
+        .args(["watch", &id, "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(no_control(&o.stdout) && no_control(&o.stderr));
+}
