@@ -6,6 +6,7 @@ mod fields_cmd;
 mod http;
 mod interp_study;
 mod jobs;
+mod plot;
 mod run;
 mod rundir;
 mod submit;
@@ -67,6 +68,12 @@ enum Command {
     Result(jobs::IdArgs),
     /// Compare a run directory's error metrics with a tolerance (exit 1 beyond it).
     Compare(compare::CompareArgs),
+    /// Plot a run directory: speed heat map with velocity arrows and the probe profiles
+    /// (against Ghia et al. 1982 for cavity runs) as a PNG.
+    #[command(
+        after_help = "Examples:\n  mlemp-client plot runs/c32\n  mlemp-client plot runs/c32 --out c32.png --width 1600 --height 800"
+    )]
+    Plot(plot::PlotArgs),
 }
 
 const SUBMIT_HELP: &str = "Examples:
@@ -117,5 +124,6 @@ fn main() -> ExitCode {
         Command::Fields(a) => fields_cmd::fields(&a),
         Command::Result(a) => jobs::result(&a),
         Command::Compare(a) => compare::compare(&a),
+        Command::Plot(a) => plot::plot(&a),
     }
 }

@@ -30,6 +30,13 @@ struct Srv {
 
 impl Srv {
     fn start(f: impl FnOnce(&mut mlemp_server::Config)) -> Srv {
+        let _ = tracing_subscriber::fmt()
+            .with_env_filter(
+                tracing_subscriber::EnvFilter::try_from_default_env()
+                    .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+            )
+            .with_test_writer()
+            .try_init();
         let dir = tempfile::tempdir().expect("tempdir");
         let mut cfg = mlemp_server::Config::with_data_dir(dir.path());
         cfg.threads = Some(THREADS);
@@ -425,11 +432,13 @@ fn cancel_on_interrupt_exits_3() {
     let srv = Srv::start(|_| {});
     let (o, id) = interrupt(&srv, &["--cancel-on-interrupt"]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    std::thread::sleep(Duration::from_millis(1000));
     let o = bin()
         .args(["status", &id, "--json", "--server", &srv.url])
         .output()
         .expect("spawn");
-    let job: Value = serde_json::from_slice(&o.stdout).expect("json");
+    let job: Value =
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(&o)));
     assert_eq!(job["status"], "cancelled");
 }
 
