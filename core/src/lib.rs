@@ -21,6 +21,7 @@ pub mod viscous;
 
 pub use diagnostics::{Diagnostics, Reason, RunSummary, Status, StopCause};
 pub use fields::Fields;
+pub use particles::Particles;
 pub use scene::{Scene, SceneError};
 pub use simulation::{
     CancelToken, Checkpoint, Monitor, NoMonitor, RunResult, SetupError, Simulation, StepError,

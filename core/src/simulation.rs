@@ -114,6 +114,10 @@ pub struct Checkpoint {
     pub p: Vec<f64>,
     pub averager: Option<Averager>,
     pub last: Option<Diagnostics>,
+    /// Wall-clock seconds spent in `run` before this checkpoint (so a resumed run reports the
+    /// total). Default: 0.
+    #[serde(default)]
+    pub wall_s: f64,
 }
 
 /// The result.json of a run directory (DESIGN section 7).
@@ -154,6 +158,10 @@ pub struct Simulation {
     pub(crate) last: Option<Diagnostics>,
     /// Characteristic velocity scale (walls, initial, body force), L/T.
     pub(crate) u_ref: f64,
+    /// Wall seconds of earlier `run` calls (restored from a checkpoint).
+    pub(crate) prior_wall_s: f64,
+    /// Start of the `run` call in progress.
+    pub(crate) run_started: Option<Instant>,
 }
 
 impl Simulation {
@@ -220,6 +228,8 @@ impl Simulation {
             averager,
             last: None,
             u_ref,
+            prior_wall_s: 0.0,
+            run_started: None,
         })
     }
 
@@ -256,6 +266,7 @@ impl Simulation {
         sim.rng = cp.rng;
         sim.averager.clone_from(&cp.averager);
         sim.last = cp.last;
+        sim.prior_wall_s = cp.wall_s;
         Ok(sim)
     }
 
@@ -272,6 +283,7 @@ impl Simulation {
             p: self.p.clone(),
             averager: self.averager.clone(),
             last: self.last,
+            wall_s: self.prior_wall_s + self.run_started.map_or(0.0, |s| s.elapsed().as_secs_f64()),
         }
     }
 
@@ -445,6 +457,8 @@ impl Simulation {
     /// Run until a stop criterion, reporting records to `monitor`.
     pub fn run(&mut self, monitor: &mut dyn Monitor) -> RunSummary {
         let start = Instant::now();
+        self.run_started = Some(start);
+        let prior = self.prior_wall_s;
         let stop = self.scene.stop;
         let every = self.scene.output.every;
         let summary = |sim: &Simulation, status, reason, stopped_by, message: String| RunSummary {
@@ -454,7 +468,7 @@ impl Simulation {
             message,
             steps: sim.clock.iteration,
             t: sim.clock.time,
-            wall_s: start.elapsed().as_secs_f64(),
+            wall_s: prior + start.elapsed().as_secs_f64(),
         };
         loop {
             let t_left = stop.t_end - self.clock.time;
