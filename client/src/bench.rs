@@ -1,7 +1,7 @@
 //! `mlemp-client bench`: time a scene to its stop criterion (default: cavity Re 100 at 64^2 to
 //! steady state) over repeated in-process runs and print the median CPU seconds beside the error.
 
-use crate::run::load_scene;
+use crate::run::prepare;
 use crate::rundir::cpu_seconds;
 use clap::Args;
 use mlemp_core::{Diagnostics, Monitor, Simulation, Status};
@@ -58,18 +58,10 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 pub fn bench(args: &BenchArgs) -> ExitCode {
-    let scene = match load_scene(&args.scene, &args.set) {
+    let scene = match prepare(&args.scene, &args.set, args.threads) {
         Ok(s) => s,
-        Err(e) => {
-            eprint!("{e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
-    if let Some(n) = args.threads {
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global();
-    }
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
     println!(
         "{}: {}x{} cells, {} particles/cell, {} run(s)",

@@ -56,7 +56,7 @@ pub fn compare(a: &CompareArgs) -> ExitCode {
             return ExitCode::from(6);
         }
     };
-    if !(a.tolerance >= 0.0) {
+    if a.tolerance.is_nan() || a.tolerance < 0.0 {
         eprintln!("error: --tolerance must be a non-negative number");
         return ExitCode::from(6);
     }

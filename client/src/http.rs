@@ -78,6 +78,17 @@ impl ApiError {
         }
     }
 
+    /// One line for messages.
+    pub fn message(&self) -> String {
+        match self {
+            ApiError::Unreachable(e) => format!("server unreachable: {e}"),
+            ApiError::Auth(s, d) => format!("{s}: {d}"),
+            ApiError::Invalid(d, _) => format!("422: {d}"),
+            ApiError::Status(s, c, d) => format!("{s} {c}: {d}"),
+            ApiError::Other(e) => e.clone(),
+        }
+    }
+
     /// Print the error to stderr and return its exit code.
     pub fn report(&self, server: &str) -> ExitCode {
         match self {

@@ -265,11 +265,11 @@ where
         v0 = v0.min(*v);
         v1 = v1.max(*v);
     }
-    if !(c0 < c1) {
+    if c0.partial_cmp(&c1) != Some(std::cmp::Ordering::Less) {
         (c0, c1) = (0.0, 1.0);
     }
     let pad = ((v1 - v0) * 0.08).max(1e-6);
-    if !(v0 <= v1) {
+    if v0.is_nan() || v1.is_nan() || v0 > v1 {
         (v0, v1) = (-1.0, 1.0);
     }
     let mut chart = ChartBuilder::on(area)
@@ -336,7 +336,8 @@ pub fn render(dir: &Path, width: u32, height: u32) -> Result<Vec<u8>, String> {
         dx: gu("dx").unwrap_or(f64::NAN),
         dy: gu("dy").unwrap_or(f64::NAN),
     };
-    if g.nx == 0 || g.ny == 0 || !(g.dx > 0.0) || !(g.dy > 0.0) {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if g.nx == 0 || g.ny == 0 || !positive(g.dx) || !positive(g.dy) {
         return Err("fields.json has no usable grid".into());
     }
     let (u, v) = (field(&fields, "u"), field(&fields, "v"));

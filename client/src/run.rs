@@ -98,19 +98,25 @@ impl Monitor for Progress {
     }
 }
 
-pub fn run(args: &RunArgs) -> ExitCode {
-    let scene = match load_scene(&args.scene, &args.set) {
-        Ok(s) => s,
-        Err(e) => {
-            eprint!("{e}");
-            return ExitCode::from(2);
-        }
-    };
-    if let Some(n) = args.threads {
+/// Load the scene (printing every error, exit code 2) and size the global rayon pool.
+pub fn prepare(path: &Path, set: &[String], threads: Option<usize>) -> Result<Scene, ExitCode> {
+    let scene = load_scene(path, set).map_err(|e| {
+        eprint!("{e}");
+        ExitCode::from(2)
+    })?;
+    if let Some(n) = threads {
         let _ = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global();
     }
+    Ok(scene)
+}
+
+pub fn run(args: &RunArgs) -> ExitCode {
+    let scene = match prepare(&args.scene, &args.set, args.threads) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
     let mut sim = match Simulation::new(&scene) {
         Ok(s) => s,
         Err(e) => {

@@ -129,7 +129,7 @@ pub async fn finish(
         // a failed or cancelled job may have no files: its status decides the exit code
         Err(e) if s(&job, "status") != "succeeded" => {
             if !quiet {
-                eprintln!("(no run directory downloaded: {e:?})");
+                eprintln!("(no run directory downloaded: {})", e.message());
             }
         }
         Err(e) => return Err(e),
