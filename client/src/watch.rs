@@ -123,11 +123,17 @@ impl Display {
         let (t0, f0) = *self.first.get_or_insert((now, frac));
         let el = now.duration_since(t0).as_secs_f64();
         let eta = (frac > f0 && el >= 0.5).then(|| el * (1.0 - frac) / (frac - f0));
+        let res = f("steady_residual");
+        // no steady residual before the first averaging window
+        let res = if res.is_finite() {
+            format!("{res:.3e}")
+        } else {
+            "-".into()
+        };
         let msg = format!(
-            "step {step} t {t:.4}/{} eta {} residual {:.3e} cfl {:.3}",
+            "step {step} t {t:.4}/{} eta {} residual {res} cfl {:.3}",
             self.t_end,
             fmt_eta(eta),
-            f("steady_residual"),
             f("cfl"),
         );
         if let Some(b) = &self.bar {
@@ -141,11 +147,10 @@ impl Display {
         {
             self.last_line = Some(now);
             println!(
-                "step {step} t {t:.4}/{} ({:.1}%) eta {} residual {:.3e} cfl {:.3}",
+                "step {step} t {t:.4}/{} ({:.1}%) eta {} residual {res} cfl {:.3}",
                 self.t_end,
                 100.0 * frac,
                 fmt_eta(eta),
-                f("steady_residual"),
                 f("cfl"),
             );
         }
