@@ -439,9 +439,8 @@ fn cancel_on_interrupt_exits_3() {
 
 /// The server stores job records as JSON; a `last` record whose `steady_residual` is NaN (before
 /// the first steady window) is written as null and cannot be read back: GET /v1/jobs/{id} and
-/// /files answer 500 for a job cancelled that early.
+/// /files answered 500 for a job cancelled that early (fixed in core: null reads back as NaN).
 #[test]
-#[ignore = "server bug: NaN steady_residual in the stored job record -> 500 on GET /v1/jobs/{id}"]
 fn status_of_a_job_cancelled_before_its_first_steady_window() {
     let srv = Srv::start(|_| {});
     let (o, id) = interrupt(&srv, &["--cancel-on-interrupt"]);

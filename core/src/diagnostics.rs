@@ -16,8 +16,12 @@ pub struct Diagnostics {
     pub div_grid_max: f64,
     /// max |div| of the velocity field the particles are moved with (the G2P interpolant of the
     /// grid field, sampled at 4 points per cell), 1/T: the mass-preservation measure.
+    /// NaN (JSON null) on steps where it was not computed.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub div_particle_max: f64,
-    /// max |u_g^{n+1} - u_g^n| / dt, L/T^2 (window means per unit time with `average_over`).
+    /// max |u_g^{n+1} - u_g^n| / dt, L/T^2 (window means per unit time with `average_over`;
+    /// NaN (JSON null) before two windows are complete).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub steady_residual: f64,
     /// dt max|u| / h.
     pub cfl: f64,
@@ -32,6 +36,11 @@ pub struct Diagnostics {
     pub ms_pressure: f64,
     pub ms_g2p: f64,
     pub ms_particles: f64,
+}
+
+/// Read a number, or `null` as NaN (serde_json writes non-finite floats as null).
+fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 impl Diagnostics {
@@ -111,4 +120,22 @@ pub struct RunSummary {
     pub steps: u64,
     pub t: f64,
     pub wall_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_with_nan_round_trip_through_json() {
+        let d = Diagnostics {
+            steady_residual: f64::NAN,
+            div_particle_max: f64::NAN,
+            ..Diagnostics::default()
+        };
+        let text = serde_json::to_string(&d).unwrap();
+        assert!(text.contains("\"steady_residual\":null"));
+        let back: Diagnostics = serde_json::from_str(&text).unwrap();
+        assert!(back.steady_residual.is_nan() && back.div_particle_max.is_nan());
+    }
 }
