@@ -7,15 +7,52 @@
 //! Owns: indexing, boundary kinds per side, cell flags, and bilinear sampling of face fields with
 //! ghost values. Must not depend on particles or the solver.
 
-use crate::scene::{Boundary, Scene, Side};
+use crate::scene::{Boundary, InflowProfile, Scene, Side};
 
 /// What a side of the grid is, as the solver sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SideKind {
     /// No-slip wall moving tangentially at `tangential` (L/T).
     Wall { tangential: f64 },
+    /// Prescribed inflow on a span of the side (no-slip wall at rest elsewhere on the side);
+    /// the tangential velocity is zero along the whole side. The normal velocity of each face is
+    /// in [`MacGrid::u_fixed`] / [`MacGrid::v_fixed`].
+    Inflow,
+    /// Outflow: zero normal gradient of both velocity components, p = 0 on the side.
+    Outflow,
     /// Periodic (the opposite side is periodic too).
     Periodic,
+}
+
+/// The condition on the tangential velocity component at a side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tangential {
+    /// No-slip at the given wall speed (L/T): ghost = 2 U_wall - inner.
+    NoSlip(f64),
+    /// Zero normal gradient (outflow): ghost = inner.
+    Free,
+}
+
+/// Role of one MAC face in the solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaceKind {
+    /// An unknown: set by P2G, updated by the viscous step and the pressure correction.
+    Active,
+    /// Prescribed normal velocity (walls, solid surfaces: 0; inflow: the profile), never updated.
+    Fixed,
+    /// Touches no fluid cell (inside a solid): holds a ghost value for stencils that reach in.
+    Inactive,
+}
+
+/// A neighbour of an active face in the 5-point viscous stencil.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Nb {
+    /// An unknown face (index into the component's face array).
+    Face(usize),
+    /// A known value (fixed face).
+    Value(f64),
+    /// A ghost `sign * centre + c` (no-slip mirror: sign -1, c = 2 U_wall; zero gradient: sign 1).
+    Ghost { sign: f64, c: f64 },
 }
 
 /// How values beyond a wall are extrapolated when sampling a face field.
@@ -58,6 +95,48 @@ pub struct MacGrid {
     pub top: SideKind,
     /// Solid flag per cell, index `j * nx + i`.
     pub solid: Vec<bool>,
+    /// Role of each u-face (index `j * nux + i`) and v-face (index `j * nx + i`).
+    pub u_kind: Vec<FaceKind>,
+    pub v_kind: Vec<FaceKind>,
+    /// Prescribed normal velocity of fixed faces (0 on other faces), L/T.
+    pub u_fixed: Vec<f64>,
+    pub v_fixed: Vec<f64>,
+    /// Ghost sources of inactive faces: (face, source face); the ghost is -source (velocity,
+    /// no-slip at a resting solid) or +source (increments). Faces without a source hold 0.
+    u_ghosts: Vec<(usize, usize)>,
+    v_ghosts: Vec<(usize, usize)>,
+    /// True when some face is inactive (a solid blocks part of the domain).
+    pub has_solids: bool,
+}
+
+/// Inflow speed (normal, into the domain, L/T) at `s` along a side for a profile with mean
+/// `mean` on the span `[from, to]` (0 outside it).
+///
+/// uniform: `U`; parabolic: `6 U (s - f)(t - s) / (t - f)^2`; linear: `2 U (s - f) / (t - f)`
+/// (zero at `from`, `2 U` at `to`: a Couette profile).
+pub fn inflow_speed(profile: InflowProfile, mean: f64, from: f64, to: f64, s: f64) -> f64 {
+    if s < from || s > to {
+        return 0.0;
+    }
+    let l = to - from;
+    match profile {
+        InflowProfile::Uniform => mean,
+        InflowProfile::Parabolic => 6.0 * mean * (s - from) * (to - s) / (l * l),
+        InflowProfile::Linear => 2.0 * mean * (s - from) / l,
+    }
+}
+
+/// Integral of [`inflow_speed`] over `[a, b]`, L^2/T (3-point Gauss-Legendre on the overlap,
+/// exact for the quadratic profiles).
+pub fn inflow_flux(profile: InflowProfile, mean: f64, from: f64, to: f64, a: f64, b: f64) -> f64 {
+    let (lo, hi) = (a.max(from), b.min(to));
+    if hi <= lo {
+        return 0.0;
+    }
+    let (c, h) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let r = (0.6f64).sqrt();
+    let f = |s: f64| inflow_speed(profile, mean, from, to, s);
+    h * (5.0 * f(c - r * h) + 8.0 * f(c) + 5.0 * f(c + r * h)) / 9.0
 }
 
 /// Why a scene cannot be turned into a grid yet.
@@ -75,37 +154,29 @@ impl MacGrid {
     /// [`Unsupported`] for boundary kinds or solids this build does not model yet.
     pub fn from_scene(scene: &Scene) -> Result<MacGrid, Unsupported> {
         let (nx, ny) = (scene.grid.nx, scene.grid.ny);
-        let side = |s: Side| -> Result<SideKind, Unsupported> {
+        let side = |s: Side| -> SideKind {
             match scene.boundaries.get(s) {
-                Boundary::Wall { velocity } => Ok(SideKind::Wall {
+                Boundary::Wall { velocity } => SideKind::Wall {
                     tangential: velocity[1 - s.normal_axis()],
-                }),
-                Boundary::Periodic => Ok(SideKind::Periodic),
-                Boundary::Inflow { .. } | Boundary::Outflow => Err(Unsupported {
-                    pointer: format!("/boundaries/{}/type", s.key()),
-                    message: "inflow/outflow boundaries are not implemented in this build".into(),
-                }),
+                },
+                Boundary::Periodic => SideKind::Periodic,
+                Boundary::Inflow { .. } => SideKind::Inflow,
+                Boundary::Outflow => SideKind::Outflow,
             }
         };
         let (left, right, bottom, top) = (
-            side(Side::Left)?,
-            side(Side::Right)?,
-            side(Side::Bottom)?,
-            side(Side::Top)?,
+            side(Side::Left),
+            side(Side::Right),
+            side(Side::Bottom),
+            side(Side::Top),
         );
-        if !scene.solids.is_empty() {
-            return Err(Unsupported {
-                pointer: "/solids".into(),
-                message: "solid obstacles are not implemented in this build".into(),
-            });
-        }
         let periodic_x = matches!(left, SideKind::Periodic);
         let periodic_y = matches!(bottom, SideKind::Periodic);
-        let solid = (0..ny)
+        let solid: Vec<bool> = (0..ny)
             .flat_map(|j| (0..nx).map(move |i| (i, j)))
             .map(|(i, j)| scene.cell_is_solid(i, j))
             .collect();
-        Ok(MacGrid {
+        let mut g = MacGrid {
             nx,
             ny,
             dx: scene.domain.width / nx as f64,
@@ -118,8 +189,320 @@ impl MacGrid {
             right,
             bottom,
             top,
+            has_solids: solid.iter().any(|&s| s),
             solid,
-        })
+            u_kind: Vec::new(),
+            v_kind: Vec::new(),
+            u_fixed: Vec::new(),
+            v_fixed: Vec::new(),
+            u_ghosts: Vec::new(),
+            v_ghosts: Vec::new(),
+        };
+        if g.has_solids || g.is_open() {
+            use crate::scene::{P2gScheme, ViscousScheme};
+            if scene.schemes.viscous == ViscousScheme::Mps {
+                return Err(Unsupported {
+                    pointer: "/schemes/viscous".into(),
+                    message: "`mps` models closed and periodic boxes only (no solids, inflow or \
+                              outflow) in this build; use `grid_implicit` or `grid`"
+                        .into(),
+                });
+            }
+            if scene.schemes.p2g == P2gScheme::RbfMq {
+                return Err(Unsupported {
+                    pointer: "/schemes/p2g".into(),
+                    message: "P2G `rbf_mq` models closed and periodic boxes only (no solids, \
+                              inflow or outflow) in this build; use `kernel`"
+                        .into(),
+                });
+            }
+        }
+        g.classify_faces(scene);
+        Ok(g)
+    }
+
+    /// Fill `u_kind`, `v_kind`, the fixed values (inflow profiles averaged over each face, so
+    /// the discrete inflow equals `velocity x span`) and the ghost sources of inactive faces.
+    fn classify_faces(&mut self, scene: &Scene) {
+        let (nx, ny, nux, nvy) = (self.nx, self.ny, self.nux, self.nvy);
+        let fluid = |i: isize, j: isize| -> Option<bool> {
+            let i = if self.periodic_x() {
+                i.rem_euclid(nx as isize)
+            } else {
+                i
+            };
+            let j = if self.periodic_y() {
+                j.rem_euclid(ny as isize)
+            } else {
+                j
+            };
+            ((0..nx as isize).contains(&i) && (0..ny as isize).contains(&j))
+                .then(|| !self.solid[j as usize * nx + i as usize])
+        };
+        // Normal velocity of a boundary face on `side` covering [a, b] along the side.
+        let boundary = |side: Side, a: f64, b: f64| -> (FaceKind, f64) {
+            match scene.boundaries.get(side) {
+                Boundary::Outflow => (FaceKind::Active, 0.0),
+                Boundary::Inflow {
+                    profile,
+                    velocity,
+                    from,
+                    to,
+                } => {
+                    let len = match side {
+                        Side::Left | Side::Right => self.height,
+                        Side::Bottom | Side::Top => self.width,
+                    };
+                    let (f, t) = (from.unwrap_or(0.0), to.unwrap_or(len));
+                    let inward = match side {
+                        Side::Left | Side::Bottom => 1.0,
+                        Side::Right | Side::Top => -1.0,
+                    };
+                    let q = inflow_flux(*profile, *velocity, f, t, a, b);
+                    (FaceKind::Fixed, inward * q / (b - a))
+                }
+                _ => (FaceKind::Fixed, 0.0),
+            }
+        };
+        let mut u_kind = vec![FaceKind::Inactive; nux * ny];
+        let mut u_fixed = vec![0.0; nux * ny];
+        for j in 0..ny {
+            for i in 0..nux {
+                let k = j * nux + i;
+                let (l, r) = (
+                    fluid(i as isize - 1, j as isize),
+                    fluid(i as isize, j as isize),
+                );
+                let (a, b) = (j as f64 * self.dy, (j + 1) as f64 * self.dy);
+                (u_kind[k], u_fixed[k]) = match (l, r) {
+                    (Some(true), Some(true)) => (FaceKind::Active, 0.0),
+                    (Some(true), Some(false)) | (Some(false), Some(true)) => (FaceKind::Fixed, 0.0),
+                    (None, Some(true)) => boundary(Side::Left, a, b),
+                    (Some(true), None) => boundary(Side::Right, a, b),
+                    _ => (FaceKind::Inactive, 0.0),
+                };
+            }
+        }
+        let mut v_kind = vec![FaceKind::Inactive; nx * nvy];
+        let mut v_fixed = vec![0.0; nx * nvy];
+        for j in 0..nvy {
+            for i in 0..nx {
+                let k = j * nx + i;
+                let (d, t) = (
+                    fluid(i as isize, j as isize - 1),
+                    fluid(i as isize, j as isize),
+                );
+                let (a, b) = (i as f64 * self.dx, (i + 1) as f64 * self.dx);
+                (v_kind[k], v_fixed[k]) = match (d, t) {
+                    (Some(true), Some(true)) => (FaceKind::Active, 0.0),
+                    (Some(true), Some(false)) | (Some(false), Some(true)) => (FaceKind::Fixed, 0.0),
+                    (None, Some(true)) => boundary(Side::Bottom, a, b),
+                    (Some(true), None) => boundary(Side::Top, a, b),
+                    _ => (FaceKind::Inactive, 0.0),
+                };
+            }
+        }
+        self.u_kind = u_kind;
+        self.u_fixed = u_fixed;
+        self.v_kind = v_kind;
+        self.v_fixed = v_fixed;
+        // ghost sources: mirror across the nearest solid surface along the tangential axis
+        let ghosts = |kind: &[FaceKind], n_along: usize, n_across: usize, idx: &dyn Fn(usize, usize) -> usize| {
+            let mut out = Vec::new();
+            for b in 0..n_across {
+                for a in 0..n_along {
+                    if kind[idx(a, b)] != FaceKind::Inactive {
+                        continue;
+                    }
+                    let live = |bb: isize| -> bool {
+                        (0..n_across as isize).contains(&bb)
+                            && kind[idx(a, bb as usize)] != FaceKind::Inactive
+                    };
+                    let mut src = None;
+                    for d in 1..=3isize {
+                        let (up, down) = (b as isize + d, b as isize - d);
+                        if live(up) {
+                            // surface between up - 1 and up: mirror row 2 up - 1 - b
+                            let m = 2 * up - 1 - b as isize;
+                            src = Some(if live(m) { m } else { up });
+                            break;
+                        }
+                        if live(down) {
+                            let m = 2 * down + 1 - b as isize;
+                            src = Some(if live(m) { m } else { down });
+                            break;
+                        }
+                    }
+                    if let Some(m) = src {
+                        out.push((idx(a, b), idx(a, m as usize)));
+                    }
+                }
+            }
+            out
+        };
+        // u: tangential axis y (rows), v: tangential axis x (columns)
+        self.u_ghosts = ghosts(&self.u_kind, nux, ny, &|i, j| j * nux + i);
+        self.v_ghosts = ghosts(&self.v_kind, nvy, nx, &|j, i| j * nx + i);
+    }
+
+    /// Overwrite the inactive faces of (u, v) with their ghost values: `ghost` = Mirror for
+    /// velocities (no-slip at resting solids), Copy for increments. No-op without solids.
+    pub fn fill_ghosts(&self, u: &mut [f64], v: &mut [f64], ghost: Ghost) {
+        if !self.has_solids {
+            return;
+        }
+        let sign = match ghost {
+            Ghost::Mirror => -1.0,
+            Ghost::Copy => 1.0,
+        };
+        for (f, kinds, ghosts) in [
+            (&mut *u, &self.u_kind, &self.u_ghosts),
+            (&mut *v, &self.v_kind, &self.v_ghosts),
+        ] {
+            for (k, kind) in kinds.iter().enumerate() {
+                if *kind == FaceKind::Inactive {
+                    f[k] = 0.0;
+                }
+            }
+            for &(k, s) in ghosts.iter() {
+                f[k] = sign * f[s];
+            }
+        }
+    }
+
+    /// Set every fixed face of (u, v) to its prescribed value.
+    pub fn apply_fixed(&self, u: &mut [f64], v: &mut [f64]) {
+        for (f, kinds, vals) in [
+            (&mut *u, &self.u_kind, &self.u_fixed),
+            (&mut *v, &self.v_kind, &self.v_fixed),
+        ] {
+            for ((x, kind), val) in f.iter_mut().zip(kinds.iter()).zip(vals.iter()) {
+                if *kind == FaceKind::Fixed {
+                    *x = *val;
+                }
+            }
+        }
+    }
+
+    /// Tangential condition of `side` (periodic sides never ask).
+    pub fn tangential(&self, side: Side) -> Tangential {
+        match self.side_kind(side) {
+            SideKind::Wall { tangential } => Tangential::NoSlip(tangential),
+            SideKind::Inflow | SideKind::Periodic => Tangential::NoSlip(0.0),
+            SideKind::Outflow => Tangential::Free,
+        }
+    }
+
+    /// The kind of `side`.
+    pub fn side_kind(&self, side: Side) -> SideKind {
+        match side {
+            Side::Left => self.left,
+            Side::Right => self.right,
+            Side::Bottom => self.bottom,
+            Side::Top => self.top,
+        }
+    }
+
+    /// True when some side is an inflow or an outflow.
+    pub fn is_open(&self) -> bool {
+        [self.left, self.right, self.bottom, self.top]
+            .iter()
+            .any(|k| matches!(k, SideKind::Inflow | SideKind::Outflow))
+    }
+
+    /// The 5-point viscous neighbours of active u-face `k`: [left, right, below, above].
+    pub fn u_neighbours(&self, k: usize) -> [Nb; 4] {
+        let (nx, ny, nux) = (self.nx, self.ny, self.nux);
+        let (i, j) = (k % nux, k / nux);
+        let face = |kk: usize, centre_sign: f64| -> Nb {
+            match self.u_kind[kk] {
+                FaceKind::Active => Nb::Face(kk),
+                FaceKind::Fixed => Nb::Value(self.u_fixed[kk]),
+                // resting solid surface halfway: mirror ghost -centre
+                FaceKind::Inactive => Nb::Ghost {
+                    sign: centre_sign,
+                    c: 0.0,
+                },
+            }
+        };
+        let along = |di: isize| -> Nb {
+            let ii = i as isize + di;
+            if self.periodic_x() {
+                face(j * nux + ii.rem_euclid(nx as isize) as usize, -1.0)
+            } else if (0..nux as isize).contains(&ii) {
+                face(j * nux + ii as usize, -1.0)
+            } else {
+                // beyond an outflow face: zero gradient
+                Nb::Ghost { sign: 1.0, c: 0.0 }
+            }
+        };
+        let across = |dj: isize, side: Side| -> Nb {
+            let jj = j as isize + dj;
+            if self.periodic_y() {
+                face(jj.rem_euclid(ny as isize) as usize * nux + i, -1.0)
+            } else if (0..ny as isize).contains(&jj) {
+                face(jj as usize * nux + i, -1.0)
+            } else {
+                match self.tangential(side) {
+                    Tangential::NoSlip(w) => Nb::Ghost {
+                        sign: -1.0,
+                        c: 2.0 * w,
+                    },
+                    Tangential::Free => Nb::Ghost { sign: 1.0, c: 0.0 },
+                }
+            }
+        };
+        [
+            along(-1),
+            along(1),
+            across(-1, Side::Bottom),
+            across(1, Side::Top),
+        ]
+    }
+
+    /// The 5-point viscous neighbours of active v-face `k`: [left, right, below, above].
+    pub fn v_neighbours(&self, k: usize) -> [Nb; 4] {
+        let (nx, ny, nvy) = (self.nx, self.ny, self.nvy);
+        let (i, j) = (k % nx, k / nx);
+        let face = |kk: usize| -> Nb {
+            match self.v_kind[kk] {
+                FaceKind::Active => Nb::Face(kk),
+                FaceKind::Fixed => Nb::Value(self.v_fixed[kk]),
+                FaceKind::Inactive => Nb::Ghost { sign: -1.0, c: 0.0 },
+            }
+        };
+        let along = |dj: isize| -> Nb {
+            let jj = j as isize + dj;
+            if self.periodic_y() {
+                face(jj.rem_euclid(ny as isize) as usize * nx + i)
+            } else if (0..nvy as isize).contains(&jj) {
+                face(jj as usize * nx + i)
+            } else {
+                Nb::Ghost { sign: 1.0, c: 0.0 }
+            }
+        };
+        let across = |di: isize, side: Side| -> Nb {
+            let ii = i as isize + di;
+            if self.periodic_x() {
+                face(j * nx + ii.rem_euclid(nx as isize) as usize)
+            } else if (0..nx as isize).contains(&ii) {
+                face(j * nx + ii as usize)
+            } else {
+                match self.tangential(side) {
+                    Tangential::NoSlip(w) => Nb::Ghost {
+                        sign: -1.0,
+                        c: 2.0 * w,
+                    },
+                    Tangential::Free => Nb::Ghost { sign: 1.0, c: 0.0 },
+                }
+            }
+        };
+        [
+            across(-1, Side::Left),
+            across(1, Side::Right),
+            along(-1),
+            along(1),
+        ]
     }
 
     pub fn periodic_x(&self) -> bool {
@@ -149,15 +532,69 @@ impl MacGrid {
         self.dx.min(self.dy)
     }
 
-    /// True when u-face (i, j) lies on a (non-periodic) wall: its value is the wall's normal
-    /// velocity (zero) and is never updated.
+    /// True when u-faces in column `i` lie on a non-periodic left/right side (for the schemes
+    /// that model closed and periodic boxes only; see [`MacGrid::u_active`] in general).
     pub fn u_face_on_wall(&self, i: usize) -> bool {
         !self.periodic_x() && (i == 0 || i == self.nx)
     }
 
-    /// True when v-face (i, j) lies on a (non-periodic) wall.
+    /// True when v-faces in row `j` lie on a non-periodic bottom/top side.
     pub fn v_face_on_wall(&self, j: usize) -> bool {
         !self.periodic_y() && (j == 0 || j == self.ny)
+    }
+
+    /// True when u-face `k` is an unknown (see [`FaceKind`]).
+    #[inline]
+    pub fn u_active(&self, k: usize) -> bool {
+        self.u_kind[k] == FaceKind::Active
+    }
+
+    /// True when v-face `k` is an unknown.
+    #[inline]
+    pub fn v_active(&self, k: usize) -> bool {
+        self.v_kind[k] == FaceKind::Active
+    }
+
+    /// Volume flux through the inflow faces, L^2/T (positive into the domain).
+    pub fn inflow_flux(&self) -> f64 {
+        self.boundary_flux(|kind| kind == SideKind::Inflow)
+    }
+
+    /// Volume flux of (u, v) out through the outflow faces, L^2/T.
+    pub fn outflow_flux(&self, u: &[f64], v: &[f64]) -> f64 {
+        let mut q = 0.0;
+        for side in Side::ALL {
+            if self.side_kind(side) != SideKind::Outflow {
+                continue;
+            }
+            q += self.side_faces(side, u, v);
+        }
+        q
+    }
+
+    fn boundary_flux(&self, pick: impl Fn(SideKind) -> bool) -> f64 {
+        let mut q = 0.0;
+        for side in Side::ALL {
+            if pick(self.side_kind(side)) {
+                q -= self.side_faces(side, &self.u_fixed, &self.v_fixed);
+            }
+        }
+        q
+    }
+
+    /// Outward flux through the faces of `side` for the field (u, v), L^2/T.
+    fn side_faces(&self, side: Side, u: &[f64], v: &[f64]) -> f64 {
+        match side {
+            Side::Left => -(0..self.ny).map(|j| u[j * self.nux]).sum::<f64>() * self.dy,
+            Side::Right => (0..self.ny).map(|j| u[j * self.nux + self.nx]).sum::<f64>() * self.dy,
+            Side::Bottom => -(0..self.nx).map(|i| v[i]).sum::<f64>() * self.dx,
+            Side::Top => (0..self.nx).map(|i| v[self.ny * self.nx + i]).sum::<f64>() * self.dx,
+        }
+    }
+
+    /// Fluid area, L^2.
+    pub fn fluid_area(&self) -> f64 {
+        self.solid.iter().filter(|s| !**s).count() as f64 * self.dx * self.dy
     }
 
     /// Tangential wall speed of `side` (0 for periodic sides).
@@ -170,7 +607,7 @@ impl MacGrid {
         };
         match k {
             SideKind::Wall { tangential } => tangential,
-            SideKind::Periodic => 0.0,
+            _ => 0.0,
         }
     }
 
@@ -244,15 +681,15 @@ impl MacGrid {
             let jj = j.rem_euclid(ny) as usize;
             return u[jj * self.nux + i];
         }
-        let (inner, wall) = if j < 0 {
-            (0usize, self.wall_speed(Side::Bottom))
+        let (inner, side) = if j < 0 {
+            (0usize, Side::Bottom)
         } else {
-            (self.ny - 1, self.wall_speed(Side::Top))
+            (self.ny - 1, Side::Top)
         };
         let vin = u[inner * self.nux + i];
-        match ghost {
-            Ghost::Mirror => 2.0 * wall - vin,
-            Ghost::Copy => vin,
+        match (ghost, self.tangential(side)) {
+            (Ghost::Mirror, Tangential::NoSlip(wall)) => 2.0 * wall - vin,
+            _ => vin,
         }
     }
 
@@ -298,15 +735,15 @@ impl MacGrid {
             let ii = i.rem_euclid(nx) as usize;
             return v[j * self.nx + ii];
         }
-        let (inner, wall) = if i < 0 {
-            (0usize, self.wall_speed(Side::Left))
+        let (inner, side) = if i < 0 {
+            (0usize, Side::Left)
         } else {
-            (self.nx - 1, self.wall_speed(Side::Right))
+            (self.nx - 1, Side::Right)
         };
         let vin = v[j * self.nx + inner];
-        match ghost {
-            Ghost::Mirror => 2.0 * wall - vin,
-            Ghost::Copy => vin,
+        match (ghost, self.tangential(side)) {
+            (Ghost::Mirror, Tangential::NoSlip(wall)) => 2.0 * wall - vin,
+            _ => vin,
         }
     }
 

@@ -4,6 +4,7 @@
 //! pressure Poisson equation is solved; the correction is interpolated back to the particles.
 //! This crate is pure numerics: no async, no network, no files (serde types only).
 
+pub mod boundary;
 pub mod diagnostics;
 pub mod fields;
 pub mod format;

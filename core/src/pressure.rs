@@ -1,7 +1,7 @@
 //! Pressure projection on the MAC grid (seed eq. 3 on the grid).
 //!
 //! Solves `lap phi = div u*` on the fluid cells with `phi = p dt / rho`, zero normal gradient at
-//! walls, then corrects `u = u* - grad phi` (discretely divergence-free) and returns
+//! walls, solid surfaces and inflows, `phi = 0` on outflow faces (ghost `-phi`), then corrects `u = u* - grad phi` (discretely divergence-free) and returns
 //! `p = rho phi / dt`. The matrix `-lap` depends only on the cell flags and boundary kinds: it is
 //! assembled and factorised (faer sparse Cholesky, LL^T) **once** and every step costs two
 //! triangular solves.
@@ -17,6 +17,64 @@ use crate::grid::MacGrid;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{MatMut, Side};
+
+/// Both neighbours' phi, with the Dirichlet ghost `-phi` where one is beyond an outflow face.
+fn pair(a: Option<f64>, b: Option<f64>) -> Option<(f64, f64)> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some((a, b)),
+        (Some(a), None) => Some((a, -a)),
+        (None, Some(b)) => Some((-b, b)),
+        (None, None) => None,
+    }
+}
+
+/// True when u-face `k` lies on the (non-periodic) left or right side.
+fn outside_u(grid: &MacGrid, k: usize) -> bool {
+    let i = k % grid.nux;
+    !grid.periodic_x() && (i == 0 || i == grid.nx)
+}
+
+/// True when v-face `k` lies on the (non-periodic) bottom or top side.
+fn outside_v(grid: &MacGrid, k: usize) -> bool {
+    let j = k / grid.nx;
+    !grid.periodic_y() && (j == 0 || j == grid.ny)
+}
+
+fn right_face(grid: &MacGrid, i: usize) -> usize {
+    if grid.periodic_x() {
+        (i + 1) % grid.nx
+    } else {
+        i + 1
+    }
+}
+
+fn top_face(grid: &MacGrid, j: usize) -> usize {
+    if grid.periodic_y() {
+        (j + 1) % grid.ny
+    } else {
+        j + 1
+    }
+}
+
+fn left_cell(grid: &MacGrid, i: usize, j: usize) -> Option<usize> {
+    let nx = grid.nx;
+    (i > 0 || grid.periodic_x()).then(|| j * nx + (i + nx - 1) % nx)
+}
+
+fn right_cell(grid: &MacGrid, i: usize, j: usize) -> Option<usize> {
+    let nx = grid.nx;
+    (i + 1 < nx || grid.periodic_x()).then(|| j * nx + (i + 1) % nx)
+}
+
+fn below_cell(grid: &MacGrid, i: usize, j: usize) -> Option<usize> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    (j > 0 || grid.periodic_y()).then(|| ((j + ny - 1) % ny) * nx + i)
+}
+
+fn above_cell(grid: &MacGrid, i: usize, j: usize) -> Option<usize> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    (j + 1 < ny || grid.periodic_y()).then(|| ((j + 1) % ny) * nx + i)
+}
 
 /// Why the pressure operator could not be factorised.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -79,62 +137,48 @@ impl PressureSolver {
         }
         let (ax, ay) = (1.0 / (grid.dx * grid.dx), 1.0 / (grid.dy * grid.dy));
         let mut trip = Vec::with_capacity(5 * n);
-        // No Dirichlet boundaries exist yet, so the operator is singular (constants).
-        let singular = true;
+        // Dirichlet p = 0 at outflow faces makes the operator definite; otherwise it is singular
+        // (constants).
+        let singular = !(0..grid.n_u()).any(|k| grid.u_active(k) && outside_u(grid, k))
+            && !(0..grid.n_v()).any(|k| grid.v_active(k) && outside_v(grid, k));
         for (row, &c) in cells.iter().enumerate() {
             let (i, j) = (c % nx, c / nx);
             let mut diag = 0.0;
-            let mut nb = |ni: Option<usize>,
-                          nj: Option<usize>,
-                          a: f64,
-                          trip: &mut Vec<Triplet<usize, usize, f64>>| {
-                if let (Some(ni), Some(nj)) = (ni, nj) {
-                    let k = index[nj * nx + ni];
-                    if k != usize::MAX {
+            // (face active?, neighbour cell or None = beyond an outflow face, coefficient)
+            let faces = [
+                (grid.u_active(j * grid.nux + i), left_cell(grid, i, j), ax),
+                (
+                    grid.u_active(j * grid.nux + right_face(grid, i)),
+                    right_cell(grid, i, j),
+                    ax,
+                ),
+                (grid.v_active(j * nx + i), below_cell(grid, i, j), ay),
+                (
+                    grid.v_active(top_face(grid, j) * nx + i),
+                    above_cell(grid, i, j),
+                    ay,
+                ),
+            ];
+            for (active, nbc, a) in faces {
+                if !active {
+                    continue; // Neumann: wall, solid surface or inflow
+                }
+                match nbc {
+                    Some(nc) => {
+                        let k = index[nc];
+                        if k == usize::MAX {
+                            continue;
+                        }
                         diag += a;
-                        if k != row {
-                            // lower triangle only (Side::Lower)
-                            if k > row {
-                                trip.push(Triplet::new(k, row, -a));
-                            }
+                        // lower triangle only (Side::Lower)
+                        if k > row {
+                            trip.push(Triplet::new(k, row, -a));
                         }
                     }
+                    // p = 0 on the outflow face: ghost -p
+                    None => diag += 2.0 * a,
                 }
-            };
-            let px = grid.periodic_x();
-            let py = grid.periodic_y();
-            let left = if i > 0 {
-                Some(i - 1)
-            } else if px {
-                Some(nx - 1)
-            } else {
-                None
-            };
-            let right = if i + 1 < nx {
-                Some(i + 1)
-            } else if px {
-                Some(0)
-            } else {
-                None
-            };
-            let down = if j > 0 {
-                Some(j - 1)
-            } else if py {
-                Some(ny - 1)
-            } else {
-                None
-            };
-            let up = if j + 1 < ny {
-                Some(j + 1)
-            } else if py {
-                Some(0)
-            } else {
-                None
-            };
-            nb(left, Some(j), ax, &mut trip);
-            nb(right, Some(j), ax, &mut trip);
-            nb(Some(i), down, ay, &mut trip);
-            nb(Some(i), up, ay, &mut trip);
+            }
             if singular && row == 0 {
                 diag += ax;
             }
@@ -190,35 +234,41 @@ impl PressureSolver {
         self.llt
             .solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
         let phi = &self.rhs;
-        let mean = phi.iter().sum::<f64>() / n as f64;
+        // gauge: zero mean in closed domains; the outflow fixes p otherwise
+        let mean = if self.singular {
+            phi.iter().sum::<f64>() / n as f64
+        } else {
+            0.0
+        };
         let phi_at = |c: usize| -> Option<f64> {
             let k = self.index[c];
             (k != usize::MAX).then(|| phi[k])
         };
-        // correct u-faces between fluid cells
-        let px = grid.periodic_x();
+        // correct the active faces; beyond an outflow face phi = -phi_inner (phi = 0 on it)
         for j in 0..grid.ny {
             for i in 0..grid.nux {
-                if grid.u_face_on_wall(i) {
+                let k = j * grid.nux + i;
+                if !grid.u_active(k) {
                     continue;
                 }
-                let il = if i == 0 { nx - 1 } else { i - 1 };
-                let ir = if px { i % nx } else { i };
-                if let (Some(a), Some(b)) = (phi_at(j * nx + il), phi_at(j * nx + ir)) {
-                    u[j * grid.nux + i] -= (b - a) / grid.dx;
+                let l = (i > 0 || grid.periodic_x()).then(|| j * nx + (i + nx - 1) % nx);
+                let r = (i < nx || grid.periodic_x()).then(|| j * nx + i % nx);
+                if let Some((a, b)) = pair(l.and_then(phi_at), r.and_then(phi_at)) {
+                    u[k] -= (b - a) / grid.dx;
                 }
             }
         }
-        let py = grid.periodic_y();
+        let ny = grid.ny;
         for j in 0..grid.nvy {
-            if grid.v_face_on_wall(j) {
-                continue;
-            }
-            let jd = if j == 0 { grid.ny - 1 } else { j - 1 };
-            let ju = if py { j % grid.ny } else { j };
             for i in 0..nx {
-                if let (Some(a), Some(b)) = (phi_at(jd * nx + i), phi_at(ju * nx + i)) {
-                    v[j * nx + i] -= (b - a) / grid.dy;
+                let k = j * nx + i;
+                if !grid.v_active(k) {
+                    continue;
+                }
+                let d = (j > 0 || grid.periodic_y()).then(|| ((j + ny - 1) % ny) * nx + i);
+                let t = (j < ny || grid.periodic_y()).then(|| (j % ny) * nx + i);
+                if let Some((a, b)) = pair(d.and_then(phi_at), t.and_then(phi_at)) {
+                    v[k] -= (b - a) / grid.dy;
                 }
             }
         }
@@ -247,20 +297,8 @@ mod tests {
         let mut rng = SplitMix64(7);
         let mut u: Vec<f64> = (0..grid.n_u()).map(|_| rng.next_f64() - 0.5).collect();
         let mut v: Vec<f64> = (0..grid.n_v()).map(|_| rng.next_f64() - 0.5).collect();
-        for j in 0..grid.ny {
-            for i in 0..grid.nux {
-                if grid.u_face_on_wall(i) {
-                    u[j * grid.nux + i] = 0.0;
-                }
-            }
-        }
-        for j in 0..grid.nvy {
-            if grid.v_face_on_wall(j) {
-                for i in 0..grid.nx {
-                    v[j * grid.nx + i] = 0.0;
-                }
-            }
-        }
+        grid.apply_fixed(&mut u, &mut v);
+        grid.fill_ghosts(&mut u, &mut v, crate::grid::Ghost::Mirror);
         let mut p = vec![0.0; grid.n_cells()];
         let info = ps.project(&grid, &mut u, &mut v, &mut p, 0.01, 1.0);
         let umax = u.iter().chain(v.iter()).fold(0.0f64, |m, x| m.max(x.abs()));

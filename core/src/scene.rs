@@ -231,9 +231,13 @@ impl Default for Boundary {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum InflowProfile {
+    /// `U` across the span.
     #[default]
     Uniform,
+    /// `6 U (s - from)(to - s) / (to - from)^2` (developed channel flow, maximum 1.5 U).
     Parabolic,
+    /// `2 U (s - from) / (to - from)`: zero at `from`, `2 U` at `to` (Couette flow).
+    Linear,
 }
 
 /// Initial condition.

@@ -118,6 +118,9 @@ pub struct Checkpoint {
     /// total). Default: 0.
     #[serde(default)]
     pub wall_s: f64,
+    /// Inflow lanes' travel since their last emission, L (empty without inflows).
+    #[serde(default)]
+    pub inflow_acc: Vec<f64>,
 }
 
 /// The result.json of a run directory (DESIGN section 7).
@@ -162,6 +165,8 @@ pub struct Simulation {
     pub(crate) prior_wall_s: f64,
     /// Start of the `run` call in progress.
     pub(crate) run_started: Option<Instant>,
+    /// Particle source at inflows.
+    pub(crate) injector: crate::boundary::Injector,
 }
 
 impl Simulation {
@@ -189,20 +194,18 @@ impl Simulation {
         parts.sort_by_cell(&grid);
         let mut u = vec![0.0; grid.n_u()];
         let mut v = vec![0.0; grid.n_v()];
-        for j in 0..grid.ny {
-            for i in 0..grid.nux {
-                if !grid.u_face_on_wall(i) {
-                    u[j * grid.nux + i] = scene.initial.velocity[0];
-                }
+        for (k, x) in u.iter_mut().enumerate() {
+            if grid.u_active(k) {
+                *x = scene.initial.velocity[0];
             }
         }
-        for j in 0..grid.nvy {
-            if !grid.v_face_on_wall(j) {
-                for i in 0..grid.nx {
-                    v[j * grid.nx + i] = scene.initial.velocity[1];
-                }
+        for (k, x) in v.iter_mut().enumerate() {
+            if grid.v_active(k) {
+                *x = scene.initial.velocity[1];
             }
         }
+        grid.apply_fixed(&mut u, &mut v);
+        grid.fill_ghosts(&mut u, &mut v, crate::grid::Ghost::Mirror);
         let p = vec![0.0; grid.n_cells()];
         let averager = scene.output.average_over.map(|w| Averager {
             window: w,
@@ -213,7 +216,9 @@ impl Simulation {
         });
         let ws = crate::stepper::Workspace::new(&grid, k);
         let u_ref = velocity_scale(scene);
+        let injector = crate::boundary::Injector::new(scene, &grid, k);
         Ok(Simulation {
+            injector,
             scene: scene.clone(),
             grid,
             parts,
@@ -267,6 +272,12 @@ impl Simulation {
         sim.averager.clone_from(&cp.averager);
         sim.last = cp.last;
         sim.prior_wall_s = cp.wall_s;
+        if cp.inflow_acc.len() != sim.injector.acc.len() {
+            return Err(SetupError::Checkpoint(
+                "inflow lanes differ from the scene's".into(),
+            ));
+        }
+        sim.injector.acc.clone_from(&cp.inflow_acc);
         Ok(sim)
     }
 
@@ -284,6 +295,7 @@ impl Simulation {
             averager: self.averager.clone(),
             last: self.last,
             wall_s: self.prior_wall_s + self.run_started.map_or(0.0, |s| s.elapsed().as_secs_f64()),
+            inflow_acc: self.injector.acc.clone(),
         }
     }
 

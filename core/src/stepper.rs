@@ -12,7 +12,7 @@
 //! Workspaces are allocated once (in [`Workspace::new`]) and reused.
 
 use crate::diagnostics::{Diagnostics, Reason};
-use crate::grid::MacGrid;
+use crate::grid::{Ghost, MacGrid, SideKind};
 use crate::scene::{P2gScheme, ViscousScheme};
 use crate::simulation::{Simulation, StepError};
 use crate::transfer::g2p_bilinear::{self, FacePair};
@@ -232,6 +232,9 @@ impl Simulation {
                 self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
             }
         }
+        self.grid.apply_fixed(&mut self.ws.u_new, &mut self.ws.v_new);
+        self.grid
+            .fill_ghosts(&mut self.ws.u_new, &mut self.ws.v_new, Ghost::Mirror);
         ms_viscous += ms(t0);
 
         // 4. projection
@@ -244,6 +247,8 @@ impl Simulation {
             dt,
             rho,
         );
+        self.grid
+            .fill_ghosts(&mut self.ws.u_new, &mut self.ws.v_new, Ghost::Mirror);
         let ms_pressure = ms(t0);
 
         // 5. G2P
@@ -264,6 +269,8 @@ impl Simulation {
         {
             *d = n - o;
         }
+        self.grid
+            .fill_ghosts(&mut self.ws.du, &mut self.ws.dv, Ghost::Copy);
         let g2p_info = g2p_interp::g2p(
             &self.grid,
             &mut self.parts,
@@ -301,6 +308,7 @@ impl Simulation {
         // 6.-7. advection and particle management
         let t0 = Instant::now();
         self.advect(dt);
+        self.injector.inject(&self.grid, &mut self.parts, dt);
         let empty_cells = self.manage_particles();
         let ms_particles = ms(t0);
 
@@ -401,40 +409,62 @@ impl Simulation {
         })
     }
 
-    /// x += dt u_p; a particle that would cross a wall is clamped just inside and loses its
-    /// wall-normal velocity; periodic sides wrap.
+    /// x += dt u_p. A particle that would cross a wall (or the wall part of an inflow side) is
+    /// clamped just inside and loses its wall-normal velocity; one that would enter a solid cell
+    /// is stopped at the solid's surface the same way; periodic sides wrap; a particle that
+    /// leaves through an outflow (or back through an inflow) is removed.
     fn advect(&mut self, dt: f64) {
         let g = &self.grid;
         let (w, h) = (g.width, g.height);
         let (mx, my) = (1e-6 * g.dx, 1e-6 * g.dy);
         let (px, py) = (g.periodic_x(), g.periodic_y());
+        let exits = |k: SideKind| matches!(k, SideKind::Outflow | SideKind::Inflow);
+        let (out_l, out_r, out_b, out_t) =
+            (exits(g.left), exits(g.right), exits(g.bottom), exits(g.top));
         let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
-        (
+        self.ws.keep.clear();
+        self.ws.keep.resize(x.len(), true);
+        let gone: usize = (
             x.par_iter_mut(),
             y.par_iter_mut(),
             u.par_iter_mut(),
             v.par_iter_mut(),
+            self.ws.keep.par_iter_mut(),
         )
             .into_par_iter()
             .with_min_len(1024)
-            .for_each(|(x, y, u, v)| {
+            .map(|(x, y, u, v, keep)| {
                 let mut nx = *x + dt * *u;
                 let mut ny = *y + dt * *v;
                 if px {
                     nx = nx.rem_euclid(w);
+                } else if (nx < 0.0 && out_l) || (nx > w && out_r) {
+                    *keep = false;
+                    return 1;
                 } else if nx < mx || nx > w - mx {
                     nx = nx.clamp(mx, w - mx);
                     *u = 0.0;
                 }
                 if py {
                     ny = ny.rem_euclid(h);
+                } else if (ny < 0.0 && out_b) || (ny > h && out_t) {
+                    *keep = false;
+                    return 1;
                 } else if ny < my || ny > h - my {
                     ny = ny.clamp(my, h - my);
                     *v = 0.0;
                 }
+                if g.has_solids && g.solid[g.cell_of(nx, ny)] {
+                    (nx, ny) = stop_at_solid(g, (*x, *y), (nx, ny), u, v);
+                }
                 *x = nx;
                 *y = ny;
-            });
+                0
+            })
+            .sum();
+        if gone > 0 {
+            self.parts.retain(&self.ws.keep);
+        }
     }
 
     /// Per-cell cap 2 k^2 (the extras, last in cell order, are removed) and one particle with the
@@ -519,6 +549,38 @@ impl Simulation {
             a.index += 1;
         }
     }
+}
+
+/// Stop a particle moving from `old` to the solid cell containing `new` at the solid's surface:
+/// each blocked coordinate is clamped just inside the particle's old cell and its velocity
+/// component zeroed.
+fn stop_at_solid(
+    g: &MacGrid,
+    old: (f64, f64),
+    new: (f64, f64),
+    u: &mut f64,
+    v: &mut f64,
+) -> (f64, f64) {
+    let (mx, my) = (1e-6 * g.dx, 1e-6 * g.dy);
+    let c = g.cell_of(old.0, old.1);
+    let (ci, cj) = (c % g.nx, c / g.nx);
+    let (x0, x1) = (ci as f64 * g.dx + mx, (ci + 1) as f64 * g.dx - mx);
+    let (y0, y1) = (cj as f64 * g.dy + my, (cj + 1) as f64 * g.dy - my);
+    let (mut x, mut y) = new;
+    if g.solid[g.cell_of(x, old.1)] {
+        x = x.clamp(x0, x1);
+        *u = 0.0;
+    }
+    if g.solid[g.cell_of(x, y)] {
+        y = y.clamp(y0, y1);
+        *v = 0.0;
+    }
+    if g.solid[g.cell_of(x, y)] {
+        // a diagonal corner: stay in the old cell
+        x = x.clamp(x0, x1);
+        *u = 0.0;
+    }
+    (x, y)
 }
 
 /// Finish the current window: store its mean and the change against the previous mean.

@@ -86,7 +86,7 @@
 //! eps is recomputed per particle (5 loads and a square root), which avoids a per-step
 //! buffer. No solids: the grid rejects them, so `ring_touches_solid` never occurs.
 
-use crate::grid::{Ghost, MacGrid};
+use crate::grid::{Tangential, Ghost, MacGrid};
 use crate::interp::divfree::{self, DivFreeCell, MacFaces};
 use crate::interp::shape::{self, EpsChoice, EpsParams};
 use crate::interp::{bicubic, bubble, rbf_mq};
@@ -130,8 +130,8 @@ enum Axis {
     /// The component's normal axis between walls: nodes `0..=cells` (walls at both ends).
     Normal,
     /// Tangential axis between walls: nodes `0..cells` at cell centres, the walls half a cell
-    /// beyond the end nodes, moving at `lo` / `hi` along this component.
-    Tangential { lo: f64, hi: f64 },
+    /// beyond the end nodes, with the condition `lo` / `hi` on this component.
+    Tangential { lo: Tangential, hi: Tangential },
 }
 
 /// One velocity component on its node grid, with its ghost rule. Index `(i, j)` is (x, y).
@@ -196,8 +196,8 @@ impl<'a> Comp<'a> {
                     Axis::Periodic
                 } else {
                     Axis::Tangential {
-                        lo: grid.wall_speed(Side::Bottom),
-                        hi: grid.wall_speed(Side::Top),
+                        lo: grid.tangential(Side::Bottom),
+                        hi: grid.tangential(Side::Top),
                     }
                 },
             ],
@@ -218,8 +218,8 @@ impl<'a> Comp<'a> {
                     Axis::Periodic
                 } else {
                     Axis::Tangential {
-                        lo: grid.wall_speed(Side::Left),
-                        hi: grid.wall_speed(Side::Right),
+                        lo: grid.tangential(Side::Left),
+                        hi: grid.tangential(Side::Right),
                     }
                 },
                 if grid.periodic_y() {
@@ -266,15 +266,15 @@ impl<'a> Comp<'a> {
                     (2 * n - 1 - k, hi)
                 };
                 let m = m.clamp(0, n - 1) as usize;
-                match self.ghost {
-                    Ghost::Mirror => Res {
+                match (self.ghost, uw) {
+                    (Ghost::Mirror, Tangential::NoSlip(uw)) => Res {
                         k0: m,
                         w0: -1.0,
                         k1: m,
                         w1: 0.0,
                         c: 2.0 * uw,
                     },
-                    Ghost::Copy => Res::real(m),
+                    _ => Res::real(m),
                 }
             }
         }

@@ -3,14 +3,16 @@
 //! `u_f = sum_p w_p u_p / sum_p w_p`, `w_p = (1 - |x_p - x_f|/dx)+ (1 - |y_p - y_f|/dy)+` (the
 //! bilinear hat, so each particle touches 4 u-faces and 4 v-faces). Mirror ghosts of the
 //! particles within half a cell of a wall take part with the no-slip value `2 U_wall - u_p`
-//! (measured necessary: without wall particles the prototype diverged). Wall-normal faces keep
-//! the wall's normal velocity (zero). A face with no particle in its support keeps its previous
+//! (measured necessary: without wall particles the prototype diverged); next to a resting solid
+//! the image is `-u_p`, next to an outflow the even image `u_p` (zero gradient). Fixed faces
+//! (walls, solid surfaces, inflows) take their prescribed normal velocity; inactive faces (in
+//! solids) their ghost values. A face with no particle in its support keeps its previous
 //! value and is counted as empty.
 //!
 //! Scatter in a fixed number of particle blocks (by cell row) into per-block buffers, summed in
 //! block order: parallel, and the same bits for any thread count.
 
-use crate::grid::{MacGrid, SideKind};
+use crate::grid::{FaceKind, Ghost, MacGrid, Tangential};
 use crate::particles::Particles;
 use crate::scene::Side;
 use rayon::prelude::*;
@@ -83,21 +85,27 @@ pub fn p2g(
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny, nux, nvy) = (grid.nx, grid.ny, grid.nux, grid.nvy);
     let (px, py) = (grid.periodic_x(), grid.periodic_y());
-    let wall = |s: Side| match s {
-        Side::Left => grid.left,
-        Side::Right => grid.right,
-        Side::Bottom => grid.bottom,
-        Side::Top => grid.top,
+    // Image value of a tangential component across the surface next to cell (ci, cj) in
+    // direction (di, dj): no-slip mirror 2 U - u at walls and resting solids, even image u at
+    // outflows, none in the fluid.
+    let image = |ci: usize, cj: usize, di: isize, dj: isize, val: f64| -> Option<f64> {
+        let (ni, nj) = (ci as isize + di, cj as isize + dj);
+        let side = match (di, dj) {
+            (-1, _) => Side::Left,
+            (1, _) => Side::Right,
+            (_, -1) => Side::Bottom,
+            _ => Side::Top,
+        };
+        let outside = (!px && !(0..nx as isize).contains(&ni)) || (!py && !(0..ny as isize).contains(&nj));
+        if outside {
+            return Some(match grid.tangential(side) {
+                Tangential::NoSlip(w) => 2.0 * w - val,
+                Tangential::Free => val,
+            });
+        }
+        let c = nj.rem_euclid(ny as isize) as usize * nx + ni.rem_euclid(nx as isize) as usize;
+        grid.solid[c].then_some(-val)
     };
-    let is_wall = |s: Side| matches!(wall(s), SideKind::Wall { .. });
-    let (bottom_wall, top_wall, left_wall, right_wall) = (
-        is_wall(Side::Bottom),
-        is_wall(Side::Top),
-        is_wall(Side::Left),
-        is_wall(Side::Right),
-    );
-    let (ub, ut) = (grid.wall_speed(Side::Bottom), grid.wall_speed(Side::Top));
-    let (vl, vr) = (grid.wall_speed(Side::Left), grid.wall_speed(Side::Right));
     let (n_u, n_v) = (grid.n_u(), grid.n_v());
     if ws.blocks.len() != BLOCKS || ws.blocks[0][0].len() != n_u || ws.blocks[0][2].len() != n_v {
         ws.blocks = (0..BLOCKS)
@@ -134,75 +142,46 @@ pub fn p2g(
             let (x, y, pu, pv) = (parts.x[p], parts.y[p], parts.u[p], parts.v[p]);
             splat(su, wu, x / dx, y / dy - 0.5, pu, nux, px, ny, py, uidx);
             splat(sv, wv, y / dy, x / dx - 0.5, pv, nvy, py, nx, px, vidx);
-            // no-slip mirror images within half a cell of a wall
-            if bottom_wall && y < 0.5 * dy {
-                splat(
-                    su,
-                    wu,
-                    x / dx,
-                    -y / dy - 0.5,
-                    2.0 * ub - pu,
-                    nux,
-                    px,
-                    ny,
-                    false,
-                    uidx,
-                );
+            // mirror images within half a cell of a wall, solid surface or outflow
+            let (fx, fy) = (x / dx, y / dy);
+            let (ci, cj) = (
+                (fx.floor().max(0.0) as usize).min(nx - 1),
+                (fy.floor().max(0.0) as usize).min(ny - 1),
+            );
+            let (ox, oy) = (fx - ci as f64, fy - cj as f64);
+            if oy < 0.5 {
+                if let Some(val) = image(ci, cj, 0, -1, pu) {
+                    splat(su, wu, fx, 2.0 * cj as f64 - fy - 0.5, val, nux, px, ny, py, uidx);
+                }
+            } else if let Some(val) = image(ci, cj, 0, 1, pu) {
+                splat(su, wu, fx, 2.0 * (cj + 1) as f64 - fy - 0.5, val, nux, px, ny, py, uidx);
             }
-            if top_wall && y > grid.height - 0.5 * dy {
-                splat(
-                    su,
-                    wu,
-                    x / dx,
-                    (2.0 * grid.height - y) / dy - 0.5,
-                    2.0 * ut - pu,
-                    nux,
-                    px,
-                    ny,
-                    false,
-                    uidx,
-                );
-            }
-            if left_wall && x < 0.5 * dx {
-                splat(
-                    sv,
-                    wv,
-                    y / dy,
-                    -x / dx - 0.5,
-                    2.0 * vl - pv,
-                    nvy,
-                    py,
-                    nx,
-                    false,
-                    vidx,
-                );
-            }
-            if right_wall && x > grid.width - 0.5 * dx {
-                splat(
-                    sv,
-                    wv,
-                    y / dy,
-                    (2.0 * grid.width - x) / dx - 0.5,
-                    2.0 * vr - pv,
-                    nvy,
-                    py,
-                    nx,
-                    false,
-                    vidx,
-                );
+            if ox < 0.5 {
+                if let Some(val) = image(ci, cj, -1, 0, pv) {
+                    splat(sv, wv, fy, 2.0 * ci as f64 - fx - 0.5, val, nvy, py, nx, px, vidx);
+                }
+            } else if let Some(val) = image(ci, cj, 1, 0, pv) {
+                splat(sv, wv, fy, 2.0 * (ci + 1) as f64 - fx - 0.5, val, nvy, py, nx, px, vidx);
             }
         }
     });
     let blocks = &ws.blocks;
     let finish =
-        |out: &mut [f64], s: usize, w: usize, on_wall: &(dyn Fn(usize) -> bool + Sync)| -> usize {
+        |out: &mut [f64], s: usize, w: usize, kind: &[FaceKind], fixed: &[f64]| -> usize {
             out.par_iter_mut()
                 .enumerate()
                 .with_min_len(1024)
                 .map(|(k, o)| {
-                    if on_wall(k) {
-                        *o = 0.0;
-                        return 0;
+                    match kind[k] {
+                        FaceKind::Active => {}
+                        FaceKind::Fixed => {
+                            *o = fixed[k];
+                            return 0;
+                        }
+                        FaceKind::Inactive => {
+                            *o = 0.0;
+                            return 0;
+                        }
                     }
                     let (mut sum, mut wsum) = (0.0, 0.0);
                     for blk in blocks {
@@ -218,7 +197,8 @@ pub fn p2g(
                 })
                 .sum()
         };
-    let eu = finish(u, 0, 1, &|k| grid.u_face_on_wall(k % nux));
-    let ev = finish(v, 2, 3, &|k| grid.v_face_on_wall(k / nx));
+    let eu = finish(u, 0, 1, &grid.u_kind, &grid.u_fixed);
+    let ev = finish(v, 2, 3, &grid.v_kind, &grid.v_fixed);
+    grid.fill_ghosts(u, v, Ghost::Mirror);
     eu + ev
 }

@@ -7,8 +7,7 @@
 //! the adaptive step is rounded down onto the ladder `dt_ref 2^(-k/4)` so that only a handful
 //! of distinct values ever occur.
 
-use crate::grid::MacGrid;
-use crate::scene::Side;
+use crate::grid::{MacGrid, Nb};
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{MatMut, Side as FaerSide};
@@ -38,6 +37,59 @@ struct Component {
 pub struct ImplicitError(String);
 
 impl Component {
+    /// The system of one component: unknowns are the active faces; neighbours from
+    /// [`MacGrid::u_neighbours`] (fixed faces are Dirichlet values, ghosts `sign u + c`).
+    fn build(
+        n_faces: usize,
+        active: impl Fn(usize) -> bool,
+        neighbours: impl Fn(usize) -> [Nb; 4],
+        coef: [f64; 4],
+    ) -> Component {
+        let mut index = vec![usize::MAX; n_faces];
+        let mut faces = Vec::new();
+        for k in 0..n_faces {
+            if active(k) {
+                index[k] = faces.len();
+                faces.push(k);
+            }
+        }
+        let n = faces.len();
+        let mut c = Component {
+            faces: faces.clone(),
+            couplings: Vec::new(),
+            diag_coef: vec![0.0; n],
+            ghost_rhs: vec![0.0; n],
+            symbolic: None,
+            cache: Vec::new(),
+            rhs: vec![0.0; n],
+        };
+        for (r, &f) in faces.iter().enumerate() {
+            for (nb, a) in neighbours(f).into_iter().zip(coef) {
+                match nb {
+                    Nb::Face(kk) => {
+                        c.diag_coef[r] += a;
+                        let k = index[kk];
+                        // each pair once, from its higher row (lower triangle)
+                        if k < r {
+                            c.couplings.push((r, k, a));
+                        }
+                    }
+                    // (value - u) a
+                    Nb::Value(x) => {
+                        c.diag_coef[r] += a;
+                        c.ghost_rhs[r] += x * a;
+                    }
+                    // (sign u + c - u) a
+                    Nb::Ghost { sign, c: g } => {
+                        c.diag_coef[r] += (1.0 - sign) * a;
+                        c.ghost_rhs[r] += g * a;
+                    }
+                }
+            }
+        }
+        c
+    }
+
     fn factor(&mut self, dt_nu: f64) -> Result<usize, ImplicitError> {
         if let Some(k) = self.cache.iter().position(|(d, _)| *d == dt_nu) {
             return Ok(k);
@@ -106,112 +158,8 @@ impl ImplicitViscous {
     /// Build the operator structure of `grid` (factorisations happen lazily per dt).
     pub fn new(grid: &MacGrid) -> ImplicitViscous {
         let (ax, ay) = (1.0 / (grid.dx * grid.dx), 1.0 / (grid.dy * grid.dy));
-        let (nx, ny, nux) = (grid.nx, grid.ny, grid.nux);
-        // u faces
-        let mut u_index = vec![usize::MAX; grid.n_u()];
-        let mut u_faces = Vec::new();
-        for j in 0..ny {
-            for i in 0..nux {
-                if !grid.u_face_on_wall(i) {
-                    u_index[j * nux + i] = u_faces.len();
-                    u_faces.push(j * nux + i);
-                }
-            }
-        }
-        let mut u = Component {
-            faces: u_faces.clone(),
-            couplings: Vec::new(),
-            diag_coef: vec![0.0; u_faces.len()],
-            ghost_rhs: vec![0.0; u_faces.len()],
-            symbolic: None,
-            cache: Vec::new(),
-            rhs: vec![0.0; u_faces.len()],
-        };
-        let (ub, ut) = (grid.wall_speed(Side::Bottom), grid.wall_speed(Side::Top));
-        for (r, &f) in u_faces.iter().enumerate() {
-            let (i, j) = (f % nux, f / nux);
-            // x neighbours: faces i +- 1 (wall faces are known zeros)
-            let xn = if grid.periodic_x() {
-                [Some((i + nx - 1) % nx), Some((i + 1) % nx)]
-            } else {
-                [Some(i - 1), Some(i + 1)]
-            };
-            for ni in xn.into_iter().flatten() {
-                u.diag_coef[r] += ax;
-                let k = u_index[j * nux + ni];
-                // each pair once, from its higher row (lower triangle)
-                if k != usize::MAX && k < r {
-                    u.couplings.push((r, k, ax));
-                }
-            }
-            for (dj, wall) in [(-1isize, ub), (1, ut)] {
-                let nj = j as isize + dj;
-                if (0..ny as isize).contains(&nj) || grid.periodic_y() {
-                    let nj = nj.rem_euclid(ny as isize) as usize;
-                    u.diag_coef[r] += ay;
-                    let k = u_index[nj * nux + i];
-                    if k < r {
-                        u.couplings.push((r, k, ay));
-                    }
-                } else {
-                    // ghost 2 U - u: (ghost - u) = 2U - 2u
-                    u.diag_coef[r] += 2.0 * ay;
-                    u.ghost_rhs[r] += 2.0 * wall * ay;
-                }
-            }
-        }
-        // v faces
-        let mut v_index = vec![usize::MAX; grid.n_v()];
-        let mut v_faces = Vec::new();
-        for j in 0..grid.nvy {
-            if grid.v_face_on_wall(j) {
-                continue;
-            }
-            for i in 0..nx {
-                v_index[j * nx + i] = v_faces.len();
-                v_faces.push(j * nx + i);
-            }
-        }
-        let mut v = Component {
-            faces: v_faces.clone(),
-            couplings: Vec::new(),
-            diag_coef: vec![0.0; v_faces.len()],
-            ghost_rhs: vec![0.0; v_faces.len()],
-            symbolic: None,
-            cache: Vec::new(),
-            rhs: vec![0.0; v_faces.len()],
-        };
-        let (vl, vr) = (grid.wall_speed(Side::Left), grid.wall_speed(Side::Right));
-        for (r, &f) in v_faces.iter().enumerate() {
-            let (i, j) = (f % nx, f / nx);
-            let yn = if grid.periodic_y() {
-                [Some((j + ny - 1) % ny), Some((j + 1) % ny)]
-            } else {
-                [Some(j - 1), Some(j + 1)]
-            };
-            for nj in yn.into_iter().flatten() {
-                v.diag_coef[r] += ay;
-                let k = v_index[nj * nx + i];
-                // each pair once, from its higher row (lower triangle)
-                if k != usize::MAX && k < r {
-                    v.couplings.push((r, k, ay));
-                }
-            }
-            for (di, wall) in [(-1isize, vl), (1, vr)] {
-                let ni = i as isize + di;
-                if (0..nx as isize).contains(&ni) || grid.periodic_x() {
-                    let ni = ni.rem_euclid(nx as isize) as usize;
-                    v.diag_coef[r] += ax;
-                    let k = v_index[j * nx + ni];
-                    if k < r {
-                        v.couplings.push((r, k, ax));
-                    }
-                } else {
-                    v.diag_coef[r] += 2.0 * ax;
-                    v.ghost_rhs[r] += 2.0 * wall * ax;
-                }
-            }
-        }
+        let u = Component::build(grid.n_u(), |k| grid.u_active(k), |k| grid.u_neighbours(k), [ax, ax, ay, ay]);
+        let v = Component::build(grid.n_v(), |k| grid.v_active(k), |k| grid.v_neighbours(k), [ax, ax, ay, ay]);
         // In a 2-cell periodic direction both neighbours are the same face; duplicate triplets
         // are summed by faer, which is the right double coupling. A 1-cell direction would
         // couple a face to itself: excluded by validation (nx, ny >= 2).
@@ -315,18 +263,7 @@ mod agreement {
         let mut rng = SplitMix64(3);
         let mut u: Vec<f64> = (0..g.n_u()).map(|_| rng.next_f64()).collect();
         let mut v: Vec<f64> = (0..g.n_v()).map(|_| rng.next_f64()).collect();
-        for j in 0..g.ny {
-            for i in 0..g.nux {
-                if g.u_face_on_wall(i) {
-                    u[j * g.nux + i] = 0.0;
-                }
-            }
-        }
-        for j in 0..g.nvy {
-            if g.v_face_on_wall(j) {
-                (0..g.nx).for_each(|i| v[j * g.nx + i] = 0.0);
-            }
-        }
+        g.apply_fixed(&mut u, &mut v);
         let dt = 1e-6;
         let (mut eu, mut ev) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
         super::super::grid::step(&g, &u, &v, &mut eu, &mut ev, 1.0, [0.3, 0.2], dt);
