@@ -12,7 +12,7 @@
 //! Owns: lanes and their travel accumulators (part of the checkpoint). Must not depend on the
 //! solver.
 
-use crate::grid::{inflow_speed, MacGrid};
+use crate::grid::{MacGrid, inflow_speed};
 use crate::particles::Particles;
 use crate::scene::{Boundary, Scene, Side};
 
@@ -162,7 +162,10 @@ mod tests {
             let expect = q * dt * steps as f64;
             // at most one particle per lane of rounding
             let tol = inj.lanes() as f64 * l0 * g.dy / k as f64;
-            assert!((vol - expect).abs() <= tol, "{profile:?}: {vol} vs {expect}");
+            assert!(
+                (vol - expect).abs() <= tol,
+                "{profile:?}: {vol} vs {expect}"
+            );
             // every particle enters inside the domain, moving in with the profile speed
             assert!(p.x.iter().all(|&x| x > 0.0 && x < 0.2));
             assert!(p.u.iter().all(|&u| u > 0.0 && u <= 1.5 + 1e-12));

@@ -36,6 +36,16 @@ pub struct Diagnostics {
     pub ms_pressure: f64,
     pub ms_g2p: f64,
     pub ms_particles: f64,
+    /// Volume flux in through the inflows, L^2/T (null without open boundaries).
+    #[serde(default)]
+    pub flux_in: Option<f64>,
+    /// Volume flux out through the outflows after the projection, L^2/T (null without).
+    #[serde(default)]
+    pub flux_out: Option<f64>,
+    /// Particle volume `N l0^2` over the fluid area (1 for the initial lattice): the
+    /// particle-side mass balance.
+    #[serde(default)]
+    pub particle_volume: f64,
 }
 
 /// Read a number, or `null` as NaN (serde_json writes non-finite floats as null).
@@ -45,7 +55,7 @@ fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 
 impl Diagnostics {
     /// CSV header line (no newline).
-    pub const CSV_HEADER: &'static str = "step,t,dt,kinetic_energy,div_grid_max,div_particle_max,steady_residual,cfl,particles,empty_cells,eps_fallback_fraction,ms_viscous,ms_p2g,ms_pressure,ms_g2p,ms_particles";
+    pub const CSV_HEADER: &'static str = "step,t,dt,kinetic_energy,div_grid_max,div_particle_max,steady_residual,cfl,particles,empty_cells,eps_fallback_fraction,ms_viscous,ms_p2g,ms_pressure,ms_g2p,ms_particles,flux_in,flux_out,particle_volume";
 
     /// This record as one CSV line (no newline); a missing eps fraction is an empty cell.
     pub fn csv_row(&self) -> String {
@@ -53,8 +63,9 @@ impl Diagnostics {
             .eps_fallback_fraction
             .map(|f| format!("{f}"))
             .unwrap_or_default();
+        let opt = |x: Option<f64>| x.map(|f| format!("{f}")).unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
             self.step,
             self.t,
             self.dt,
@@ -70,7 +81,10 @@ impl Diagnostics {
             self.ms_p2g,
             self.ms_pressure,
             self.ms_g2p,
-            self.ms_particles
+            self.ms_particles,
+            opt(self.flux_in),
+            opt(self.flux_out),
+            self.particle_volume
         )
     }
 }

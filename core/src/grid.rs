@@ -307,7 +307,10 @@ impl MacGrid {
         self.v_kind = v_kind;
         self.v_fixed = v_fixed;
         // ghost sources: mirror across the nearest solid surface along the tangential axis
-        let ghosts = |kind: &[FaceKind], n_along: usize, n_across: usize, idx: &dyn Fn(usize, usize) -> usize| {
+        let ghosts = |kind: &[FaceKind],
+                      n_along: usize,
+                      n_across: usize,
+                      idx: &dyn Fn(usize, usize) -> usize| {
             let mut out = Vec::new();
             for b in 0..n_across {
                 for a in 0..n_along {

@@ -10,6 +10,7 @@ pub mod fields;
 pub mod format;
 pub mod grid;
 pub mod interp;
+pub mod metrics;
 pub mod output;
 pub mod particles;
 pub mod pressure;

@@ -455,6 +455,22 @@ pub enum Reference {
     Couette,
     /// Plane Poiseuille start-up series (body force in x, walls at y = 0 and y = height).
     Poiseuille,
+    /// Open Couette channel (linear inflow profile, moving top wall, outflow): the steady
+    /// profile `U y / H` over the middle third and the first and last tenth of the channel.
+    CouetteOpen,
+    /// Open Poiseuille channel (parabolic inflow, outflow): the steady parabola with
+    /// `u_max = 1.5 U_mean`, compared like `couette_open`.
+    PoiseuilleOpen,
+    /// Developing channel flow from a uniform inflow: development length (centreline reaching
+    /// 0.99 x 1.5 U_mean) against Durst et al. (2005), and the outlet profile.
+    Channel,
+    /// Backward-facing step (a solid block at the lower left corner, or an inflow span above a
+    /// wall on the left side): reattachment length x1/S where the bottom-wall shear changes
+    /// sign, against the 2-D references at `re` = U_mean 2h / nu when tabulated (100, 389).
+    BackwardFacingStep {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        re: Option<f64>,
+    },
 }
 
 /// Output control.
@@ -846,6 +862,27 @@ impl Scene {
                 }
             }
         }
+        let inflow = Side::ALL
+            .iter()
+            .any(|&s| matches!(self.boundaries.get(s), Boundary::Inflow { .. }));
+        match self.output.reference {
+            Some(Reference::Channel | Reference::PoiseuilleOpen) if !inflow => e.push(err(
+                "/output/reference/kind",
+                "this reference needs an inflow boundary (its mean speed sets the scale)",
+                self.output.reference,
+            )),
+            Some(Reference::BackwardFacingStep { .. })
+                if crate::metrics::step_geometry(self).is_none() =>
+            {
+                e.push(err(
+                    "/output/reference/kind",
+                    "a backward-facing step needs a solid at the lower-left corner or a left \
+                     inflow span starting above the bottom",
+                    self.output.reference,
+                ))
+            }
+            _ => {}
+        }
         if let Some(Reference::Ghia1982 { re }) = self.output.reference
             && ![100, 400, 1000].contains(&re)
         {
@@ -863,7 +900,17 @@ impl Scene {
 
     fn validate_boundaries(&self, e: &mut Vec<SceneError>) {
         let b = &self.boundaries;
+        let has_outflow = Side::ALL
+            .iter()
+            .any(|&s| matches!(b.get(s), Boundary::Outflow));
         for side in Side::ALL {
+            if matches!(b.get(side), Boundary::Inflow { .. }) && !has_outflow {
+                e.push(err(
+                    format!("/boundaries/{}/type", side.key()),
+                    "an inflow needs an outflow somewhere: the volume entering must be able to leave",
+                    "inflow",
+                ));
+            }
             let base = format!("/boundaries/{}", side.key());
             let opposite = match side {
                 Side::Left => &b.right,

@@ -442,9 +442,37 @@ impl Simulation {
                         max / scale.max(f64::MIN_POSITIVE),
                     );
                 }
+                _ => m.extend(crate::metrics::open_metrics(
+                    &self.scene,
+                    &self.grid,
+                    fs,
+                    suffix,
+                )),
             }
         }
+        if self.grid.is_open() {
+            let q_in = self.grid.inflow_flux();
+            m.insert("flux_in".into(), q_in);
+            let (u, v) = self.out_faces();
+            let q_out = self.grid.outflow_flux(u, v);
+            m.insert("flux_out".into(), q_out);
+            if q_in > 0.0 {
+                m.insert("flux_imbalance".into(), (q_in - q_out).abs() / q_in);
+            }
+            m.insert(
+                "particle_volume".into(),
+                self.parts.len() as f64 * self.particle_area() / self.grid.fluid_area(),
+            );
+        }
         m
+    }
+
+    /// The face fields the outputs are computed from (window mean when averaging).
+    fn out_faces(&self) -> (&[f64], &[f64]) {
+        match self.averager.as_ref().and_then(|a| a.last.as_ref()) {
+            Some((u, v, _, _)) => (u, v),
+            None => (&self.u, &self.v),
+        }
     }
 
     /// Assemble result.json for a finished run (`cpu_s` from the caller).

@@ -106,6 +106,12 @@ impl Simulation {
         }
     }
 
+    /// Area one particle of the initial lattice stands for, L^2.
+    pub(crate) fn particle_area(&self) -> f64 {
+        let k = self.k as f64;
+        self.grid.dx * self.grid.dy / (k * k)
+    }
+
     fn wall_speed_max(&self) -> f64 {
         use crate::scene::Side;
         Side::ALL
@@ -232,7 +238,8 @@ impl Simulation {
                 self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
             }
         }
-        self.grid.apply_fixed(&mut self.ws.u_new, &mut self.ws.v_new);
+        self.grid
+            .apply_fixed(&mut self.ws.u_new, &mut self.ws.v_new);
         self.grid
             .fill_ghosts(&mut self.ws.u_new, &mut self.ws.v_new, Ghost::Mirror);
         ms_viscous += ms(t0);
@@ -355,6 +362,13 @@ impl Simulation {
             ms_pressure,
             ms_g2p,
             ms_particles,
+            flux_in: self.grid.is_open().then(|| self.grid.inflow_flux()),
+            flux_out: self
+                .grid
+                .is_open()
+                .then(|| self.grid.outflow_flux(&self.u, &self.v)),
+            particle_volume: self.parts.len() as f64 * self.particle_area()
+                / self.grid.fluid_area(),
         };
         self.check_blowup(&d, umax.max(grid_umax))?;
         if full {

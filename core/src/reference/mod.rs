@@ -10,6 +10,36 @@ pub const GHIA_V_CSV: &str = include_str!("data/ghia1982_v_horizontal.csv");
 /// Entries of Ghia's tables to mask (misprints).
 pub const GHIA_SUSPECT_CSV: &str = include_str!("data/ghia1982_suspect_points.csv");
 
+/// 2-D reference reattachment lengths of the backward-facing step (Armaly geometry), with the
+/// spread of the 2-D references (`Re,x1_over_S,range_lo,range_hi`).
+pub const BFS_2D_CSV: &str = include_str!("data/bfs_2d_targets.csv");
+/// Armaly et al. (1983), experimental x1/S vs Re (digitised; partly 3-D above Re 400).
+pub const ARMALY_CSV: &str = include_str!("data/armaly1983_reattachment.csv");
+
+/// The 2-D reference x1/S for the step at `re` and its spread (lo, hi), when tabulated.
+pub fn bfs_reattachment(re: f64) -> Option<(f64, f64, f64)> {
+    let (_, data) = rows(BFS_2D_CSV);
+    data.iter()
+        .find(|r| r.len() >= 4 && (parse(&r[0]) - re).abs() < 0.5)
+        .map(|r| (parse(&r[1]), parse(&r[2]), parse(&r[3])))
+}
+
+/// Armaly's experimental points (Re, x1/S).
+pub fn armaly_reattachment() -> Vec<(f64, f64)> {
+    let (_, data) = rows(ARMALY_CSV);
+    data.iter()
+        .filter(|r| r.len() >= 2)
+        .map(|r| (parse(&r[0]), parse(&r[1])))
+        .collect()
+}
+
+/// Development length L/H of laminar channel flow from a uniform inlet, Durst et al. (2005)
+/// (analytic.md section 3): `L/H = [0.631^1.6 + (0.0442 Re_H)^1.6]^(1/1.6)`, Re_H = U_mean H / nu;
+/// L is where the centreline velocity reaches 0.99 x 1.5 U_mean.
+pub fn durst_development_length(re_h: f64) -> f64 {
+    (0.631f64.powf(1.6) + (0.0442 * re_h).powf(1.6)).powf(1.0 / 1.6)
+}
+
 /// A centreline table: coordinate along the line and the reference value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Centreline {
@@ -134,6 +164,17 @@ mod tests {
             "x = 0.9063 is masked"
         );
         assert!(ghia(200, 'u').is_none());
+    }
+
+    #[test]
+    fn step_and_channel_references() {
+        let (x, lo, hi) = bfs_reattachment(100.0).unwrap();
+        assert!(lo <= x && x <= hi);
+        assert!(bfs_reattachment(389.0).is_some() && bfs_reattachment(200.0).is_none());
+        assert_eq!(armaly_reattachment().len(), 11);
+        // analytic.md cross-check: Durst gives 4.54 H at Re_H = 100 and 22.15 H at 500
+        assert!((durst_development_length(100.0) - 4.54).abs() < 0.01);
+        assert!((durst_development_length(500.0) - 22.15).abs() < 0.02);
     }
 
     #[test]

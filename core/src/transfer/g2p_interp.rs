@@ -86,7 +86,7 @@
 //! eps is recomputed per particle (5 loads and a square root), which avoids a per-step
 //! buffer. No solids: the grid rejects them, so `ring_touches_solid` never occurs.
 
-use crate::grid::{Tangential, Ghost, MacGrid};
+use crate::grid::{Ghost, MacGrid, Tangential};
 use crate::interp::divfree::{self, DivFreeCell, MacFaces};
 use crate::interp::shape::{self, EpsChoice, EpsParams};
 use crate::interp::{bicubic, bubble, rbf_mq};

@@ -96,7 +96,8 @@ pub fn p2g(
             (_, -1) => Side::Bottom,
             _ => Side::Top,
         };
-        let outside = (!px && !(0..nx as isize).contains(&ni)) || (!py && !(0..ny as isize).contains(&nj));
+        let outside =
+            (!px && !(0..nx as isize).contains(&ni)) || (!py && !(0..ny as isize).contains(&nj));
         if outside {
             return Some(match grid.tangential(side) {
                 Tangential::NoSlip(w) => 2.0 * w - val,
@@ -151,52 +152,95 @@ pub fn p2g(
             let (ox, oy) = (fx - ci as f64, fy - cj as f64);
             if oy < 0.5 {
                 if let Some(val) = image(ci, cj, 0, -1, pu) {
-                    splat(su, wu, fx, 2.0 * cj as f64 - fy - 0.5, val, nux, px, ny, py, uidx);
+                    splat(
+                        su,
+                        wu,
+                        fx,
+                        2.0 * cj as f64 - fy - 0.5,
+                        val,
+                        nux,
+                        px,
+                        ny,
+                        py,
+                        uidx,
+                    );
                 }
             } else if let Some(val) = image(ci, cj, 0, 1, pu) {
-                splat(su, wu, fx, 2.0 * (cj + 1) as f64 - fy - 0.5, val, nux, px, ny, py, uidx);
+                splat(
+                    su,
+                    wu,
+                    fx,
+                    2.0 * (cj + 1) as f64 - fy - 0.5,
+                    val,
+                    nux,
+                    px,
+                    ny,
+                    py,
+                    uidx,
+                );
             }
             if ox < 0.5 {
                 if let Some(val) = image(ci, cj, -1, 0, pv) {
-                    splat(sv, wv, fy, 2.0 * ci as f64 - fx - 0.5, val, nvy, py, nx, px, vidx);
+                    splat(
+                        sv,
+                        wv,
+                        fy,
+                        2.0 * ci as f64 - fx - 0.5,
+                        val,
+                        nvy,
+                        py,
+                        nx,
+                        px,
+                        vidx,
+                    );
                 }
             } else if let Some(val) = image(ci, cj, 1, 0, pv) {
-                splat(sv, wv, fy, 2.0 * (ci + 1) as f64 - fx - 0.5, val, nvy, py, nx, px, vidx);
+                splat(
+                    sv,
+                    wv,
+                    fy,
+                    2.0 * (ci + 1) as f64 - fx - 0.5,
+                    val,
+                    nvy,
+                    py,
+                    nx,
+                    px,
+                    vidx,
+                );
             }
         }
     });
     let blocks = &ws.blocks;
-    let finish =
-        |out: &mut [f64], s: usize, w: usize, kind: &[FaceKind], fixed: &[f64]| -> usize {
-            out.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .map(|(k, o)| {
-                    match kind[k] {
-                        FaceKind::Active => {}
-                        FaceKind::Fixed => {
-                            *o = fixed[k];
-                            return 0;
-                        }
-                        FaceKind::Inactive => {
-                            *o = 0.0;
-                            return 0;
-                        }
+    let finish = |out: &mut [f64], s: usize, w: usize, kind: &[FaceKind], fixed: &[f64]| -> usize {
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .map(|(k, o)| {
+                match kind[k] {
+                    FaceKind::Active => {}
+                    FaceKind::Fixed => {
+                        *o = fixed[k];
+                        return 0;
                     }
-                    let (mut sum, mut wsum) = (0.0, 0.0);
-                    for blk in blocks {
-                        sum += blk[s][k];
-                        wsum += blk[w][k];
+                    FaceKind::Inactive => {
+                        *o = 0.0;
+                        return 0;
                     }
-                    if wsum > 0.0 {
-                        *o = sum / wsum;
-                        0
-                    } else {
-                        1
-                    }
-                })
-                .sum()
-        };
+                }
+                let (mut sum, mut wsum) = (0.0, 0.0);
+                for blk in blocks {
+                    sum += blk[s][k];
+                    wsum += blk[w][k];
+                }
+                if wsum > 0.0 {
+                    *o = sum / wsum;
+                    0
+                } else {
+                    1
+                }
+            })
+            .sum()
+    };
     let eu = finish(u, 0, 1, &grid.u_kind, &grid.u_fixed);
     let ev = finish(v, 2, 3, &grid.v_kind, &grid.v_fixed);
     grid.fill_ghosts(u, v, Ghost::Mirror);

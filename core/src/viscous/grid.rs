@@ -3,7 +3,8 @@
 //! 5-point Laplacian per active face ([`MacGrid::u_neighbours`]): beyond a wall the tangential
 //! component uses the no-slip mirror ghost `2 U_wall - u` (the lid ghost of the cavity), inside a
 //! solid `-u`, beyond an outflow the zero-gradient ghost `u`; fixed faces are Dirichlet values;
-//! periodic sides wrap. Non-active faces are copied. Stable for `dt <= 1 / (2 nu (1/dx^2 + 1/dy^2))` (= h^2 / (4 nu) on square cells).
+//! periodic sides wrap. Non-active faces are copied. Stable for
+//! `dt <= 1 / (2 nu (1/dx^2 + 1/dy^2))` (= h^2 / (4 nu) on square cells).
 
 use crate::grid::{MacGrid, Nb};
 use rayon::prelude::*;
@@ -44,24 +45,30 @@ pub fn step(
             })
             .sum()
     };
-    out_u.par_chunks_mut(grid.nux).enumerate().for_each(|(j, row)| {
-        for (i, o) in row.iter_mut().enumerate() {
-            let k = j * grid.nux + i;
-            if !grid.u_active(k) {
-                *o = u[k];
-                continue;
+    out_u
+        .par_chunks_mut(grid.nux)
+        .enumerate()
+        .for_each(|(j, row)| {
+            for (i, o) in row.iter_mut().enumerate() {
+                let k = j * grid.nux + i;
+                if !grid.u_active(k) {
+                    *o = u[k];
+                    continue;
+                }
+                *o = u[k] + lap(u, u[k], grid.u_neighbours(k)) + dt * force[0];
             }
-            *o = u[k] + lap(u, u[k], grid.u_neighbours(k)) + dt * force[0];
-        }
-    });
-    out_v.par_chunks_mut(grid.nx).enumerate().for_each(|(j, row)| {
-        for (i, o) in row.iter_mut().enumerate() {
-            let k = j * grid.nx + i;
-            if !grid.v_active(k) {
-                *o = v[k];
-                continue;
+        });
+    out_v
+        .par_chunks_mut(grid.nx)
+        .enumerate()
+        .for_each(|(j, row)| {
+            for (i, o) in row.iter_mut().enumerate() {
+                let k = j * grid.nx + i;
+                if !grid.v_active(k) {
+                    *o = v[k];
+                    continue;
+                }
+                *o = v[k] + lap(v, v[k], grid.v_neighbours(k)) + dt * force[1];
             }
-            *o = v[k] + lap(v, v[k], grid.v_neighbours(k)) + dt * force[1];
-        }
-    });
+        });
 }

@@ -47,9 +47,9 @@ impl Component {
     ) -> Component {
         let mut index = vec![usize::MAX; n_faces];
         let mut faces = Vec::new();
-        for k in 0..n_faces {
+        for (k, ix) in index.iter_mut().enumerate() {
             if active(k) {
-                index[k] = faces.len();
+                *ix = faces.len();
                 faces.push(k);
             }
         }
@@ -158,8 +158,18 @@ impl ImplicitViscous {
     /// Build the operator structure of `grid` (factorisations happen lazily per dt).
     pub fn new(grid: &MacGrid) -> ImplicitViscous {
         let (ax, ay) = (1.0 / (grid.dx * grid.dx), 1.0 / (grid.dy * grid.dy));
-        let u = Component::build(grid.n_u(), |k| grid.u_active(k), |k| grid.u_neighbours(k), [ax, ax, ay, ay]);
-        let v = Component::build(grid.n_v(), |k| grid.v_active(k), |k| grid.v_neighbours(k), [ax, ax, ay, ay]);
+        let u = Component::build(
+            grid.n_u(),
+            |k| grid.u_active(k),
+            |k| grid.u_neighbours(k),
+            [ax, ax, ay, ay],
+        );
+        let v = Component::build(
+            grid.n_v(),
+            |k| grid.v_active(k),
+            |k| grid.v_neighbours(k),
+            [ax, ax, ay, ay],
+        );
         // In a 2-cell periodic direction both neighbours are the same face; duplicate triplets
         // are summed by faer, which is the right double coupling. A 1-cell direction would
         // couple a face to itself: excluded by validation (nx, ny >= 2).

@@ -185,6 +185,9 @@ pub struct DiagnosticsDoc {
     pub ms_pressure: f64,
     pub ms_g2p: f64,
     pub ms_particles: f64,
+    pub flux_in: Option<f64>,
+    pub flux_out: Option<f64>,
+    pub particle_volume: f64,
 }
 
 /// Why a successful run stopped (`mlemp_core::StopCause`), for the OpenAPI document.

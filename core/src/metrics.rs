@@ -1,0 +1,216 @@
+//! Error metrics of the open-boundary cases (issue 4), computed from cell-centred fields.
+//!
+//! - `couette_open` / `poiseuille_open`: max over the columns of a region of
+//!   `max_rows |u - u_exact(y)| / u_scale`, for the middle third (`profile_err_mid_third`) and
+//!   the first and last tenth of the channel (`profile_err_first_tenth`, `_last_tenth`).
+//! - `channel`: development length `L/H` where the centreline velocity first reaches
+//!   `0.99 x 1.5 U_mean` (linear interpolation between cell centres), Durst et al.'s value and the
+//!   relative error; the outlet centreline velocity over `U_mean` (1.5 when developed) and the
+//!   outlet profile's max error against the parabola over `1.5 U_mean`.
+//! - `backward_facing_step`: `reattachment_x_over_s`, the first downstream zero of the
+//!   bottom-row velocity (the sign of the wall shear) behind the step, measured from the step
+//!   face in step heights, linear interpolation between cell centres (sub-cell).
+//!
+//! Owns: these metric definitions. Must not depend on the stepper.
+
+use crate::fields::FieldSet;
+use crate::grid::{MacGrid, inflow_speed};
+use crate::reference;
+use crate::scene::{Boundary, InflowProfile, Reference, Scene, Side};
+
+/// Metrics for the open-boundary references (empty for the others), names suffixed by `suffix`.
+pub fn open_metrics(
+    scene: &Scene,
+    grid: &MacGrid,
+    fs: &FieldSet,
+    suffix: &str,
+) -> Vec<(String, f64)> {
+    let Some(reference) = scene.output.reference else {
+        return Vec::new();
+    };
+    let mut m = Vec::new();
+    let mut put = |name: &str, x: f64| {
+        if x.is_finite() {
+            m.push((format!("{name}{suffix}"), x));
+        }
+    };
+    match reference {
+        Reference::CouetteOpen | Reference::PoiseuilleOpen => {
+            let h = grid.height;
+            let (scale, exact): (f64, Box<dyn Fn(f64) -> f64>) = match reference {
+                Reference::CouetteOpen => {
+                    let uw = grid.wall_speed(Side::Top);
+                    (uw.abs(), Box::new(move |y| uw * y / h))
+                }
+                _ => {
+                    let um = inflow_mean(scene);
+                    (
+                        1.5 * um.abs(),
+                        Box::new(move |y| 6.0 * um * y * (h - y) / (h * h)),
+                    )
+                }
+            };
+            let col_err = |i: usize| -> f64 {
+                (0..grid.ny)
+                    .map(|j| {
+                        let y = (j as f64 + 0.5) * grid.dy;
+                        (fs.u[j * grid.nx + i] - exact(y)).abs()
+                    })
+                    .fold(0.0, f64::max)
+                    / scale.max(f64::MIN_POSITIVE)
+            };
+            let region = |a: f64, b: f64| -> f64 {
+                (0..grid.nx)
+                    .filter(|&i| {
+                        let x = (i as f64 + 0.5) * grid.dx;
+                        x >= a * grid.width && x <= b * grid.width
+                    })
+                    .map(col_err)
+                    .fold(0.0, f64::max)
+            };
+            put("profile_err_mid_third", region(1.0 / 3.0, 2.0 / 3.0));
+            put("profile_err_first_tenth", region(0.0, 0.1));
+            put("profile_err_last_tenth", region(0.9, 1.0));
+        }
+        Reference::Channel => {
+            let um = inflow_mean(scene);
+            let h = grid.height;
+            let re = um * h / scene.nu();
+            let centre = centreline(grid, fs);
+            let target = 0.99 * 1.5 * um;
+            if let Some(x) = first_crossing(&centre, target) {
+                let l = x / h;
+                let durst = reference::durst_development_length(re);
+                put("development_length_over_h", l);
+                put("development_length_durst_over_h", durst);
+                put("development_length_rel_err", (l - durst) / durst);
+            }
+            if let Some(&(_, uc)) = centre.last() {
+                put("outlet_centre_over_umean", uc / um);
+            }
+            let i = grid.nx - 1;
+            let err = (0..grid.ny)
+                .map(|j| {
+                    let y = (j as f64 + 0.5) * grid.dy;
+                    (fs.u[j * grid.nx + i] - inflow_speed(InflowProfile::Parabolic, um, 0.0, h, y))
+                        .abs()
+                })
+                .fold(0.0, f64::max);
+            put("outlet_profile_max_err_over_umax", err / (1.5 * um));
+        }
+        Reference::BackwardFacingStep { re } => {
+            if let Some((x_step, s)) = step_geometry(scene)
+                && let Some(x1) = reattachment(grid, fs, x_step)
+            {
+                put("reattachment_x_over_s", (x1 - x_step) / s);
+                if let Some((r, lo, hi)) = re.and_then(reference::bfs_reattachment) {
+                    put("reattachment_ref_x_over_s", r);
+                    put("reattachment_ref_lo", lo);
+                    put("reattachment_ref_hi", hi);
+                    put("reattachment_rel_err", ((x1 - x_step) / s - r) / r);
+                }
+            }
+        }
+        _ => {}
+    }
+    m
+}
+
+/// Mean speed of the first inflow side (0 without one), L/T.
+fn inflow_mean(scene: &Scene) -> f64 {
+    Side::ALL
+        .iter()
+        .find_map(|&s| match scene.boundaries.get(s) {
+            Boundary::Inflow { velocity, .. } => Some(*velocity),
+            _ => None,
+        })
+        .unwrap_or(0.0)
+}
+
+/// (x, u) of the cell-centred u on y = H/2 (average of the two middle rows for even ny).
+fn centreline(grid: &MacGrid, fs: &FieldSet) -> Vec<(f64, f64)> {
+    let ny = grid.ny;
+    let rows: Vec<usize> = if ny.is_multiple_of(2) {
+        vec![ny / 2 - 1, ny / 2]
+    } else {
+        vec![ny / 2]
+    };
+    (0..grid.nx)
+        .map(|i| {
+            let u = rows.iter().map(|&j| fs.u[j * grid.nx + i]).sum::<f64>() / rows.len() as f64;
+            ((i as f64 + 0.5) * grid.dx, u)
+        })
+        .collect()
+}
+
+/// First x where the series rises through `target` (linear interpolation).
+fn first_crossing(series: &[(f64, f64)], target: f64) -> Option<f64> {
+    series.windows(2).find_map(|w| {
+        let ((x0, a), (x1, b)) = (w[0], w[1]);
+        (a < target && b >= target).then(|| x0 + (target - a) / (b - a) * (x1 - x0))
+    })
+}
+
+/// Step face position and step height: a solid touching the lower-left corner (its right edge
+/// and top), or a left inflow span starting above the bottom (face at x = 0, S = `from`).
+pub fn step_geometry(scene: &Scene) -> Option<(f64, f64)> {
+    if let Some(s) = scene
+        .solids
+        .iter()
+        .find(|s| s.x0 <= 0.0 && s.y0 <= 0.0 && s.y1 < scene.domain.height)
+    {
+        return Some((s.x1, s.y1));
+    }
+    match &scene.boundaries.left {
+        Boundary::Inflow { from: Some(f), .. } if *f > 0.0 => Some((0.0, *f)),
+        _ => None,
+    }
+}
+
+/// x of the first sign change from reversed to forward flow of the bottom-row velocity behind
+/// the step face `x_step`.
+fn reattachment(grid: &MacGrid, fs: &FieldSet, x_step: f64) -> Option<f64> {
+    let row: Vec<(f64, f64)> = (0..grid.nx)
+        .map(|i| ((i as f64 + 0.5) * grid.dx, fs.u[i]))
+        .filter(|(x, u)| *x > x_step && u.is_finite())
+        .collect();
+    // skip to the recirculation, then find where it ends
+    let start = row.iter().position(|&(_, u)| u < 0.0)?;
+    row[start..].windows(2).find_map(|w| {
+        let ((x0, a), (x1, b)) = (w[0], w[1]);
+        (a < 0.0 && b >= 0.0).then(|| x0 - a / (b - a) * (x1 - x0))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossings_are_interpolated_between_centres() {
+        let s = [(0.5, 0.0), (1.5, 1.0), (2.5, 2.0)];
+        assert!((first_crossing(&s, 1.5).unwrap() - 2.0).abs() < 1e-12);
+        assert!(first_crossing(&s, 3.0).is_none());
+    }
+
+    #[test]
+    fn reattachment_of_a_synthetic_bottom_row() {
+        // u = x - 3.3 behind a step at x = 1 (S = 0.5): reattaches at 3.3 -> x1/S = 4.6
+        let mut sc = Scene::default();
+        sc.domain.width = 8.0;
+        sc.grid.nx = 16;
+        sc.grid.ny = 4;
+        let g = MacGrid::from_scene(&sc).unwrap();
+        let mut fs = crate::fields::cell_centred(
+            &g,
+            &vec![0.0; g.n_u()],
+            &vec![0.0; g.n_v()],
+            &vec![0.0; g.n_cells()],
+        );
+        for i in 0..g.nx {
+            fs.u[i] = (i as f64 + 0.5) * g.dx - 3.3;
+        }
+        let x1 = reattachment(&g, &fs, 1.0).unwrap();
+        assert!((x1 - 3.3).abs() < 1e-12, "{x1}");
+    }
+}

@@ -1,0 +1,172 @@
+//! Open boundaries and solids (issue 4): inflow/outflow channels against their analytic
+//! profiles, the backward-facing step against the 2-D references (tables in
+//! `core/src/reference/data`), and the mass balance. The fast cases run by default; the long
+//! ones are `#[ignore]`d (`cargo test --release -p mlemp-core --test open -- --ignored`).
+
+use mlemp_core::scene::apply_override;
+use mlemp_core::{Diagnostics, Monitor, Scene, Simulation, Status};
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+fn case(name: &str, overrides: &[&str]) -> Scene {
+    let path = format!("{}/../cases/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("case file");
+    let mut v: Value = serde_json::from_str(&text).expect("case JSON");
+    for o in overrides {
+        apply_override(&mut v, o).expect("override");
+    }
+    Scene::from_value(&v).unwrap_or_else(|e| panic!("{name}: {e:?}"))
+}
+
+/// Records the mass balance of every diagnostics record.
+#[derive(Default)]
+struct Balance {
+    records: Vec<Diagnostics>,
+}
+
+impl Monitor for Balance {
+    fn on_record(&mut self, d: &Diagnostics) {
+        self.records.push(*d);
+    }
+}
+
+fn run(scene: &Scene) -> (BTreeMap<String, f64>, Balance) {
+    let mut sim = Simulation::new(scene).expect("setup");
+    let mut b = Balance::default();
+    let s = sim.run(&mut b);
+    assert_eq!(s.status, Status::Succeeded, "{}", s.message);
+    (sim.metrics(), b)
+}
+
+fn profile_errors(name: &str, m: &BTreeMap<String, f64>) -> [f64; 3] {
+    let e = [
+        m["profile_err_mid_third"],
+        m["profile_err_first_tenth"],
+        m["profile_err_last_tenth"],
+    ];
+    println!(
+        "{name}: profile error / u_max: middle third {:.4}, first tenth {:.4}, last tenth {:.4}",
+        e[0], e[1], e[2]
+    );
+    e
+}
+
+#[test]
+fn open_couette_keeps_the_linear_profile() {
+    // issue 4: within 0.5% of U over the middle third; inlet and outlet reported (and bounded)
+    let (m, _) = run(&case("couette-open-re100", &[]));
+    let [mid, first, last] = profile_errors("couette-open-re100", &m);
+    assert!(mid <= 0.005, "middle third {mid}");
+    assert!(
+        first <= 0.005 && last <= 0.005,
+        "inlet {first}, outlet {last}"
+    );
+}
+
+#[test]
+fn open_poiseuille_keeps_the_parabola() {
+    let (m, _) = run(&case("poiseuille-open-re12_5", &[]));
+    let [mid, first, last] = profile_errors("poiseuille-open-re12_5", &m);
+    assert!(mid <= 0.005, "middle third {mid}");
+    assert!(
+        first <= 0.005 && last <= 0.005,
+        "inlet {first}, outlet {last}"
+    );
+}
+
+#[test]
+fn flux_balance_and_particle_count_over_ten_flow_throughs() {
+    // U_mean = 0.5 through a channel of length 5: a flow-through is 10 time units
+    let scene = case(
+        "couette-open-re100",
+        &["stop.t_end=100", "stop.steady_tol=null", "output.every=20"],
+    );
+    let (m, b) = run(&scene);
+    assert!(b.records.len() > 50);
+    for d in &b.records {
+        let (qi, qo) = (d.flux_in.unwrap(), d.flux_out.unwrap());
+        assert!(
+            (qi - qo).abs() / qi <= 0.01,
+            "step {}: in {qi} out {qo}",
+            d.step
+        );
+    }
+    let vol: Vec<f64> = b.records.iter().map(|d| d.particle_volume).collect();
+    let (lo, hi) = vol
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    // bounded (measured: a slow oscillation between 0.984 and 1.003 over 20 flow-throughs), and
+    // no depletion: the second half dips no lower than the first
+    let half = vol.len() / 2;
+    let min = |s: &[f64]| s.iter().copied().fold(f64::INFINITY, f64::min);
+    let (early, late) = (min(&vol[..half]), min(&vol[half..]));
+    println!(
+        "particle volume over 10 flow-throughs: min {lo:.4} max {hi:.4}, min of halves {early:.4} / {late:.4}; flux imbalance {:.2e}",
+        m["flux_imbalance"]
+    );
+    assert!(
+        lo >= 0.97 && hi <= 1.03,
+        "particle volume left [0.97, 1.03]: {lo} {hi}"
+    );
+    assert!(late >= early - 0.01, "depletion {early} -> {late}");
+}
+
+#[test]
+fn step_re100_reattaches_near_the_2d_references() {
+    // a shorter run than the case (t = 30 instead of 80): the recirculation has settled
+    let (m, _) = run(&case("step-re100", &["stop.t_end=30", "output.probes=[]"]));
+    let x1 = m["reattachment_x_over_s"];
+    let r = m["reattachment_ref_x_over_s"];
+    println!("step Re 100, 352x33: x1/S = {x1:.3} (2-D reference {r})");
+    assert!((x1 - r).abs() / r <= 0.05, "x1/S = {x1} vs {r}");
+}
+
+#[test]
+fn injection_keeps_the_inlet_cells_filled() {
+    // no empty cells appear at the inflow after many flow-throughs of the first cell
+    let (_, b) = run(&case(
+        "channel-re100",
+        &[
+            "grid.nx=40",
+            "grid.ny=8",
+            "domain.width=4",
+            "stop.t_end=4",
+            "stop.steady_tol=null",
+            "output.every=5",
+            "output.probes=[]",
+        ],
+    ));
+    let worst = b.records.iter().map(|d| d.empty_cells).max().unwrap();
+    let vol: Vec<f64> = b.records.iter().map(|d| d.particle_volume).collect();
+    println!(
+        "channel 40x8: max empty cells {worst}, particle volume {:?}",
+        &vol[vol.len() - 3..]
+    );
+    assert!(worst <= 2, "{worst} empty cells");
+    assert!(vol.iter().all(|v| (v - 1.0).abs() < 0.1));
+}
+
+#[test]
+#[ignore = "minutes: channel Re 100 at ny = 40"]
+fn channel_re100_development_length_and_outlet() {
+    let (m, _) = run(&case(
+        "channel-re100",
+        &["grid.nx=400", "grid.ny=40", "stop.t_end=30"],
+    ));
+    let l = m["development_length_over_h"];
+    let d = m["development_length_durst_over_h"];
+    let c = m["outlet_centre_over_umean"];
+    println!("channel Re 100 400x40: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}");
+    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
+    assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
+}
+
+#[test]
+#[ignore = "minutes: step Re 389"]
+fn step_re389_reattaches_near_the_2d_references() {
+    let (m, _) = run(&case("step-re389", &[]));
+    let x1 = m["reattachment_x_over_s"];
+    let r = m["reattachment_ref_x_over_s"];
+    println!("step Re 389: x1/S = {x1:.3} (2-D reference {r})");
+    assert!((x1 - r).abs() / r <= 0.05, "x1/S = {x1} vs {r}");
+}
