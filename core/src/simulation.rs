@@ -186,20 +186,29 @@ impl Simulation {
             scene.initial.velocity,
             &mut rng,
         );
+        let init = scene.initial;
+        let (w, h) = (grid.width, grid.height);
+        if init.vortex.is_some() {
+            for p in 0..parts.len() {
+                [parts.u[p], parts.v[p]] = init.velocity_at(parts.x[p], parts.y[p], w, h);
+            }
+        }
         parts.sort_by_cell(&grid);
         let mut u = vec![0.0; grid.n_u()];
         let mut v = vec![0.0; grid.n_v()];
         for j in 0..grid.ny {
             for i in 0..grid.nux {
                 if !grid.u_face_on_wall(i) {
-                    u[j * grid.nux + i] = scene.initial.velocity[0];
+                    let (x, y) = (i as f64 * grid.dx, (j as f64 + 0.5) * grid.dy);
+                    u[j * grid.nux + i] = init.velocity_at(x, y, w, h)[0];
                 }
             }
         }
         for j in 0..grid.nvy {
             if !grid.v_face_on_wall(j) {
                 for i in 0..grid.nx {
-                    v[j * grid.nx + i] = scene.initial.velocity[1];
+                    let (x, y) = ((i as f64 + 0.5) * grid.dx, j as f64 * grid.dy);
+                    v[j * grid.nx + i] = init.velocity_at(x, y, w, h)[1];
                 }
             }
         }
@@ -582,10 +591,13 @@ impl Simulation {
     }
 }
 
-/// Characteristic velocity of a scene: wall and inflow speeds, initial velocity, and the
-/// Poiseuille centre speed f H^2 / (8 nu) of a body force (capped by sqrt(|f| L)).
+/// Characteristic velocity of a scene: wall and inflow speeds, initial velocity (with the peak
+/// speed of an initial vortex), and the Poiseuille centre speed f H^2 / (8 nu) of a body force
+/// (capped by sqrt(|f| L)).
 pub fn velocity_scale(scene: &Scene) -> f64 {
-    let mut u: f64 = scene.initial.velocity[0].hypot(scene.initial.velocity[1]);
+    let mut u: f64 = scene
+        .initial
+        .max_speed(scene.domain.width, scene.domain.height);
     for side in Side::ALL {
         match scene.boundaries.get(side) {
             Boundary::Wall { velocity } => u = u.max(velocity[0].hypot(velocity[1])),
