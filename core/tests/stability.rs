@@ -191,6 +191,67 @@ fn explicit_dt_beyond_the_viscous_limit_runs_or_diverges_with_the_cause() {
     }
 }
 
+/// One step of a 8^2 cavity restored from a checkpoint in which particle 7 was changed by
+/// `plant`; then a run to the end. Returns (the step's result, the run's status, the number of
+/// particles with a non-finite position or velocity at the end).
+fn step_with_planted_particle(
+    plant: fn(&mut mlemp_core::Particles),
+) -> (
+    Result<Diagnostics, mlemp_core::simulation::StepError>,
+    Status,
+    usize,
+) {
+    let mut sim = Simulation::new(&cavity(8, 1.0)).unwrap();
+    sim.step().unwrap();
+    let mut cp = sim.checkpoint();
+    plant(&mut cp.particles);
+    let mut sim = Simulation::restore(&cp).unwrap();
+    let step = sim.step();
+    let r = sim.run(&mut mlemp_core::NoMonitor);
+    let p = sim.particles();
+    let bad = (0..p.len())
+        .filter(|&k| ![p.x[k], p.y[k], p.u[k], p.v[k]].iter().all(|x| x.is_finite()))
+        .count();
+    (step, r.status, bad)
+}
+
+#[test]
+fn a_non_finite_particle_velocity_fails_the_step_as_diverged() {
+    // The blow-up check looks at the grid energy, the grid and particle speeds and the pressure.
+    // A NaN or infinite particle velocity (planted through a checkpoint) must not survive a step
+    // as a success: P2G spreads it to the grid and the step fails, naming non-finite values.
+    let plants: [(&str, fn(&mut mlemp_core::Particles)); 3] = [
+        ("u = NaN", |p| p.u[7] = f64::NAN),
+        ("v = inf", |p| p.v[7] = f64::INFINITY),
+        ("u = -inf", |p| p.u[7] = f64::NEG_INFINITY),
+    ];
+    for (what, plant) in plants {
+        let (step, status, _) = step_with_planted_particle(plant);
+        let e = step.expect_err(what);
+        assert_eq!(e.reason, Reason::Diverged, "{what}: {e}");
+        assert!(e.message.contains("non-finite"), "{what}: {}", e.message);
+        assert_eq!(status, Status::Failed, "{what}");
+    }
+}
+
+#[test]
+#[ignore = "known bug (stepper.rs): a particle with a NaN position is skipped by P2G (its weight \
+            NaN > 0 is false), keeps a NaN position and (after G2P) a NaN velocity that \
+            max_particle_speed's f64::max fold ignores, so the run succeeds carrying it"]
+fn a_particle_with_a_non_finite_position_fails_the_run() {
+    // Expected: the blow-up check also requires finite particle positions and velocities.
+    // Observed: step 2 succeeds with finite diagnostics and the run (8^2 cavity to t = 1) ends
+    // as succeeded with one particle of NaN position and velocity in `particles()` (and so in
+    // the particles output).
+    let (step, status, bad) = step_with_planted_particle(|p| p.x[7] = f64::NAN);
+    println!("step: {step:?}; run {status:?}; {bad} non-finite particle(s) at the end");
+    assert!(
+        status == Status::Failed || bad == 0,
+        "the run {status:?} with {bad} non-finite particle(s)"
+    );
+    assert!(step.is_err(), "the step succeeded: {step:?}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Cavity at high Reynolds number (128^2, default schemes)
 
@@ -545,14 +606,16 @@ fn particles_clustered_in_a_quarter_recover() {
     // 4 per cell seeded only in [0, 0.5]^2 of the 16^2 cavity (64 of 256 cells): the first step
     // finds the other 192 cells empty and reseeds one particle in each; from then on the flow
     // mixes them and reseeding keeps every cell occupied. Measured to t = 5 (160 steps): at most
-    // 2 empty cells (0.8 %) per step after the first, particles 448 -> 757 (the uniformly seeded
-    // run: 1001), div_particle_max 2.3 / T (uniform run 1.9), energy 0.0283 (uniform 0.0249).
-    // The count recovers only slowly: density is not restored to 4 per cell, only to >= 1.
+    // 8 empty cells (3.1 %) in a step after the first, 0.64 % on average over the last 50 steps
+    // (uniformly seeded run: at most 5, mean 0.3 %); particles 448 -> 756 (uniform run: 1024 ->
+    // 994); div_particle_max 2.39 / T at the end (uniform 2.26); energy 0.0286 (uniform 0.0261).
+    // The count recovers only slowly: reseeding restores >= 1 per cell, not 4 per cell.
     let n = 16;
     let cells = (n * n) as u64;
     let mut uniform = Simulation::new(&cavity(n, 5.0)).unwrap();
     uniform.run(&mut mlemp_core::NoMonitor);
     let n_uniform = uniform.particles().len() as u64;
+    let d_uniform = uniform.last_diagnostics().unwrap();
 
     let mut s = cavity(n, 5.0);
     s.particles.region = Some([0.0, 0.0, 0.5, 0.5]);
@@ -566,14 +629,17 @@ fn particles_clustered_in_a_quarter_recover() {
     let last = sim.last_diagnostics().unwrap();
     println!(
         "clustered: first step {} empty, {} particles; later max empty {}; end {} particles \
-         (uniform run {n_uniform}), div_particle_max {:.3} (max {:.3}), E {:.4}",
+         (uniform run {n_uniform}), div_particle_max {:.3} (max {:.3}; uniform {:.3}), E {:.4} \
+         (uniform {:.4})",
         first.empty_cells,
         first.particles,
         track.max_empty_after_first,
         last.particles,
         last.div_particle_max,
         track.max_div_particle,
-        last.kinetic_energy
+        d_uniform.div_particle_max,
+        last.kinetic_energy,
+        d_uniform.kinetic_energy
     );
     assert_eq!(first.empty_cells, cells * 3 / 4);
     assert_eq!(first.particles, 256 + cells * 3 / 4);
@@ -624,7 +690,7 @@ fn ms_per_step(n: usize, steps: usize) -> f64 {
 }
 
 #[test]
-#[ignore = "1024^2 cavity (4.2 M particles): setup and 5 steps, ~1-2 min, several GiB"]
+#[ignore = "1024^2 cavity (4.2 M particles): setup and 7 steps, ~1.5 min, 2.6 GiB peak"]
 fn grid_1024_runs_within_memory_at_the_expected_rate() {
     let t256 = ms_per_step(256, 10);
     let hwm256 = vm_hwm_mib();
@@ -652,13 +718,18 @@ fn grid_1024_runs_within_memory_at_the_expected_rate() {
         d.particles,
         d.div_grid_max
     );
-    assert_eq!(d.particles, 4 * 1024 * 1024);
-    // memory: well under the 8 GiB the server's scene limits assume
+    // a few steps move few particles: the count stays within 0.1 % of the 4 per cell seeded
+    let seeded = 4 * 1024 * 1024u64;
+    assert!(d.particles.abs_diff(seeded) * 1000 <= seeded, "{}", d.particles);
+    // memory: measured VmHWM 2.6 GiB (setup 10.8 s: pressure factorisation; first step 37 s:
+    // the implicit viscous factorisation); bound 8 GiB, a third of this 24 GiB machine
     if let Some(h) = hwm {
         assert!(h < 8192.0, "VmHWM {h} MiB");
     }
-    // per-step cost grows like N^1.2 (measured 64..256); allow N^1.0..N^1.5 for a shared machine
-    assert!((1.0..=1.5).contains(&exponent), "cost exponent {exponent}");
+    // per-step cost: ~N^1.2 measured at 64..256 (12.5 / 57 / 286 ms); 256 -> 1024 measured
+    // N^0.98 (379 ms -> 5.76 s per step, 2 shared cores). Bounds N^0.8..N^1.5: no superlinear
+    // blow-up (a dense or refactorised operator would show as >= N^1.5), and the work is done.
+    assert!((0.8..=1.5).contains(&exponent), "cost exponent {exponent}");
 }
 
 // ---------------------------------------------------------------------------------------------
