@@ -191,17 +191,28 @@ impl Simulation {
             scene.initial.velocity,
             &mut rng,
         );
+        let init = scene.initial;
+        let (w, h) = (grid.width, grid.height);
+        if init.vortex.is_some() {
+            for p in 0..parts.len() {
+                [parts.u[p], parts.v[p]] = init.velocity_at(parts.x[p], parts.y[p], w, h);
+            }
+        }
         parts.sort_by_cell(&grid);
         let mut u = vec![0.0; grid.n_u()];
         let mut v = vec![0.0; grid.n_v()];
         for (k, x) in u.iter_mut().enumerate() {
             if grid.u_active(k) {
-                *x = scene.initial.velocity[0];
+                let (i, j) = (k % grid.nux, k / grid.nux);
+                let (px, py) = (i as f64 * grid.dx, (j as f64 + 0.5) * grid.dy);
+                *x = init.velocity_at(px, py, w, h)[0];
             }
         }
         for (k, x) in v.iter_mut().enumerate() {
             if grid.v_active(k) {
-                *x = scene.initial.velocity[1];
+                let (i, j) = (k % grid.nx, k / grid.nx);
+                let (px, py) = ((i as f64 + 0.5) * grid.dx, j as f64 * grid.dy);
+                *x = init.velocity_at(px, py, w, h)[1];
             }
         }
         grid.apply_fixed(&mut u, &mut v);
@@ -622,10 +633,13 @@ impl Simulation {
     }
 }
 
-/// Characteristic velocity of a scene: wall and inflow speeds, initial velocity, and the
-/// Poiseuille centre speed f H^2 / (8 nu) of a body force (capped by sqrt(|f| L)).
+/// Characteristic velocity of a scene: wall and inflow speeds, initial velocity (with the peak
+/// speed of an initial vortex), and the Poiseuille centre speed f H^2 / (8 nu) of a body force
+/// (capped by sqrt(|f| L)).
 pub fn velocity_scale(scene: &Scene) -> f64 {
-    let mut u: f64 = scene.initial.velocity[0].hypot(scene.initial.velocity[1]);
+    let mut u: f64 = scene
+        .initial
+        .max_speed(scene.domain.width, scene.domain.height);
     for side in Side::ALL {
         match scene.boundaries.get(side) {
             Boundary::Wall { velocity } => u = u.max(velocity[0].hypot(velocity[1])),
