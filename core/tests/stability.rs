@@ -210,7 +210,11 @@ fn step_with_planted_particle(
     let r = sim.run(&mut mlemp_core::NoMonitor);
     let p = sim.particles();
     let bad = (0..p.len())
-        .filter(|&k| ![p.x[k], p.y[k], p.u[k], p.v[k]].iter().all(|x| x.is_finite()))
+        .filter(|&k| {
+            ![p.x[k], p.y[k], p.u[k], p.v[k]]
+                .iter()
+                .all(|x| x.is_finite())
+        })
         .count();
     (step, r.status, bad)
 }
@@ -720,7 +724,11 @@ fn grid_1024_runs_within_memory_at_the_expected_rate() {
     );
     // a few steps move few particles: the count stays within 0.1 % of the 4 per cell seeded
     let seeded = 4 * 1024 * 1024u64;
-    assert!(d.particles.abs_diff(seeded) * 1000 <= seeded, "{}", d.particles);
+    assert!(
+        d.particles.abs_diff(seeded) * 1000 <= seeded,
+        "{}",
+        d.particles
+    );
     // memory: measured VmHWM 2.6 GiB (setup 10.8 s: pressure factorisation; first step 37 s:
     // the implicit viscous factorisation); bound 8 GiB, a third of this 24 GiB machine
     if let Some(h) = hwm {
