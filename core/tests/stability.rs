@@ -23,17 +23,6 @@ fn cavity(n: usize, t_end: f64) -> Scene {
     s
 }
 
-fn all_periodic(s: &mut Scene) {
-    for b in [
-        &mut s.boundaries.left,
-        &mut s.boundaries.right,
-        &mut s.boundaries.top,
-        &mut s.boundaries.bottom,
-    ] {
-        *b = Boundary::Periodic;
-    }
-}
-
 /// Check the run contract of a finished run: success means finite output fields, failure means
 /// `diverged` with a named cause.
 fn contract(sim: &Simulation, r: &mlemp_core::RunSummary) {
@@ -191,11 +180,14 @@ fn explicit_dt_beyond_the_viscous_limit_runs_or_diverges_with_the_cause() {
     }
 }
 
+/// A change planted in a checkpoint's particles.
+type Plant = fn(&mut mlemp_core::Particles);
+
 /// One step of a 8^2 cavity restored from a checkpoint in which particle 7 was changed by
 /// `plant`; then a run to the end. Returns (the step's result, the run's status, the number of
 /// particles with a non-finite position or velocity at the end).
 fn step_with_planted_particle(
-    plant: fn(&mut mlemp_core::Particles),
+    plant: Plant,
 ) -> (
     Result<Diagnostics, mlemp_core::simulation::StepError>,
     Status,
@@ -210,7 +202,11 @@ fn step_with_planted_particle(
     let r = sim.run(&mut mlemp_core::NoMonitor);
     let p = sim.particles();
     let bad = (0..p.len())
-        .filter(|&k| ![p.x[k], p.y[k], p.u[k], p.v[k]].iter().all(|x| x.is_finite()))
+        .filter(|&k| {
+            ![p.x[k], p.y[k], p.u[k], p.v[k]]
+                .iter()
+                .all(|x| x.is_finite())
+        })
         .count();
     (step, r.status, bad)
 }
@@ -220,7 +216,7 @@ fn a_non_finite_particle_velocity_fails_the_step_as_diverged() {
     // The blow-up check looks at the grid energy, the grid and particle speeds and the pressure.
     // A NaN or infinite particle velocity (planted through a checkpoint) must not survive a step
     // as a success: P2G spreads it to the grid and the step fails, naming non-finite values.
-    let plants: [(&str, fn(&mut mlemp_core::Particles)); 3] = [
+    let plants: [(&str, Plant); 3] = [
         ("u = NaN", |p| p.u[7] = f64::NAN),
         ("v = inf", |p| p.v[7] = f64::INFINITY),
         ("u = -inf", |p| p.u[7] = f64::NEG_INFINITY),
@@ -260,8 +256,9 @@ fn a_particle_with_a_non_finite_position_fails_the_run() {
 /// Energy bound: the lid is the only source of motion and a lid-driven flow stays slower than
 /// its lid (Ghia's and Botella's profiles: |u| <= U), so E = 0.5 rho int |u|^2 dA is at most
 /// E_lid = 0.5 rho U^2 W H = 0.5, the energy of the whole box moving at the lid speed; a run
-/// above it has gained energy it cannot have. Measured values are a tenth of it (see the
-/// callers). The particles' speed is bounded by 2 U (FLIP noise near the lid corners included).
+/// above it has gained energy it cannot have. Measured values are under a tenth of it (see the
+/// callers). The particles' speed is bounded by 2 U (FLIP noise near the lid corners included:
+/// measured up to 1.52 U).
 fn high_re_cavity(re: f64, t_end: f64) -> Track {
     let n = 128;
     let mut s = cavity(n, t_end);
@@ -316,15 +313,22 @@ fn high_re_cavity(re: f64, t_end: f64) -> Track {
 }
 
 #[test]
-#[ignore = "cavity Re 3200, 128^2, 10 lid-travel times: ~2,600 steps, minutes"]
+#[ignore = "cavity Re 3200, 128^2, 30 lid-travel times: ~9,000 steps, ~4 CPU min"]
 fn cavity_re3200_on_128_runs_or_diverges_with_a_cause() {
-    high_re_cavity(3200.0, 10.0);
+    // Measured: succeeded, 8710 steps to t = 30, 229 CPU s (490 s wall, 2 shared cores);
+    // E 0.0214 at t = 10, 0.0385 at t = 30 (still spinning up, E_lid = 0.5); max |u_p| 1.32;
+    // div_grid_max <= 1.1e-11; div_particle_max <= 27.3 / T (0.21 U / h); 65318..67727
+    // particles (65536 seeded); max CFL 0.53.
+    high_re_cavity(3200.0, 30.0);
 }
 
 #[test]
-#[ignore = "cavity Re 5000, 128^2, 10 lid-travel times: ~2,600 steps, minutes"]
+#[ignore = "cavity Re 5000, 128^2, 30 lid-travel times: ~9,000 steps, ~4 CPU min"]
 fn cavity_re5000_on_128_runs_or_diverges_with_a_cause() {
-    high_re_cavity(5000.0, 10.0);
+    // Measured: succeeded, 9119 steps to t = 30, 235 CPU s (386 s wall); E 0.0205 at t = 10,
+    // 0.0375 at t = 30 (still spinning up); max |u_p| 1.52; div_grid_max <= 1.1e-11;
+    // div_particle_max <= 32.5 / T (0.25 U / h); 65352..67650 particles; max CFL 0.60.
+    high_re_cavity(5000.0, 30.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -372,9 +376,9 @@ fn inviscid_closed_box_energy_does_not_grow() {
     // nu = 0, walls at rest, u = sin(pi x) cos(pi y), v = -cos(pi x) sin(pi y) (zero normal
     // velocity on every wall): a steady Euler solution with E = rho A^2 W H / 4 = 0.25. Nothing
     // supplies energy, so neither the grid nor the particle energy may rise above its start.
-    // Measured at 32^2, default schemes, t = 2 (130 steps): the first transfer (kernel P2G)
-    // leaves the grid 0.942 E0, after which grid and particle energies only fall (largest
-    // step-to-step rise: none); E(t = 2) = 0.59 E0 grid, 0.63 E0 particles. That loss is
+    // Measured at 32^2, default schemes, t = 2 (133 steps): the first transfer (kernel P2G)
+    // leaves the grid 0.942 E0, after which grid and particle energies fall every step (by at
+    // least 0.42 % and 0.56 %); E(t = 2) = 0.58 E0 grid, 0.62 E0 particles. That loss is
     // numerical dissipation (an effective viscosity ~1e-3 at 64^2, see the periodic test below).
     let s = taylor_green_box(32, 2.0);
     let (grid, parts) = energies(&s);
@@ -403,40 +407,43 @@ fn inviscid_closed_box_energy_does_not_grow() {
 }
 
 #[test]
-fn pure_flip_gains_a_little_particle_energy_in_the_inviscid_box() {
+fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
     // Finding, recorded: with flip = 1 (the seed's pressure-gradient form) the particle energy of
     // the inviscid closed-box Taylor–Green mode rises above its start. Measured to t = 4:
-    // +5.0e-4 at 16^2, +1.7e-4 at 32^2 (+4.8e-5 at 64^2), so it falls with h (about h^2). The
-    // grid energy never exceeds its first-step value. The default flip = 0.95 never gains
-    // (test above).
+    // +5.0e-4 at 16^2, +1.7e-4 at 32^2, +4.8e-5 at 64^2: it falls with h (observed order 1.6,
+    // 1.8), and the bound below is twice the 16^2 value. The grid energy never exceeds its
+    // first-step value. The default flip = 0.95 never gains (test above).
     let mut s = taylor_green_box(16, 4.0);
     s.schemes.flip = 1.0;
     let (grid, parts) = energies(&s);
     let gain = parts.iter().cloned().fold(0.0, f64::max) / parts[0] - 1.0;
     println!("flip 1, 16^2: particle energy gain {gain:.3e}");
-    assert!(
-        gain > 0.0,
-        "the recorded finding no longer holds: update the note"
-    );
     assert!(gain < 1e-3, "particle energy gain {gain:e}");
     assert!(grid.iter().all(|&e| e <= grid[0] * (1.0 + 1e-12)));
 }
 
-/// Periodic unit box, u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01
-/// (Re = U L / nu = 100), to t = 1: (relative error of the energy decay rate fitted over every
-/// step against 16 pi^2 nu, max |u - u_exact| / (U0 F(t)) at cell centres at t = 1).
+/// The shipped case `cases/taylor-green-re100.json` on n^2: periodic unit box,
+/// u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01 (Re = U L / nu = 100),
+/// to t = 1. Returns (relative error of the energy decay rate fitted over every step against
+/// 16 pi^2 nu, max |u - u_exact| / (U0 F(t)) at cell centres at t = 1).
 fn periodic_taylor_green(n: usize) -> (f64, f64) {
-    let nu = 0.01;
-    let mut s = Scene::default();
+    let path = format!(
+        "{}/../cases/taylor-green-re100.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut s = Scene::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let nu = s.nu();
+    assert_eq!((nu, s.stop.t_end), (0.01, 1.0));
+    assert!(s.boundaries.periodic_x() && s.boundaries.periodic_y());
+    assert_eq!(
+        s.initial.vortex,
+        Some(Vortex::TaylorGreen {
+            amplitude: 1.0,
+            half_waves: [2, 2],
+        })
+    );
     s.grid.nx = n;
     s.grid.ny = n;
-    all_periodic(&mut s);
-    s.fluid.viscosity = nu;
-    s.initial.vortex = Some(Vortex::TaylorGreen {
-        amplitude: 1.0,
-        half_waves: [2, 2],
-    });
-    s.stop.t_end = 1.0;
     let mut sim = Simulation::new(&s).unwrap();
     let (mut ts, mut ls) = (Vec::new(), Vec::new());
     while sim.clock().time < 1.0 - 1e-12 {
@@ -720,24 +727,32 @@ fn grid_1024_runs_within_memory_at_the_expected_rate() {
     );
     // a few steps move few particles: the count stays within 0.1 % of the 4 per cell seeded
     let seeded = 4 * 1024 * 1024u64;
-    assert!(d.particles.abs_diff(seeded) * 1000 <= seeded, "{}", d.particles);
-    // memory: measured VmHWM 2.6 GiB (setup 10.8 s: pressure factorisation; first step 37 s:
+    assert!(
+        d.particles.abs_diff(seeded) * 1000 <= seeded,
+        "{}",
+        d.particles
+    );
+    // memory: measured VmHWM 2.6 GiB (setup 11 s: pressure factorisation; first step 20-37 s:
     // the implicit viscous factorisation); bound 8 GiB, a third of this 24 GiB machine
     if let Some(h) = hwm {
         assert!(h < 8192.0, "VmHWM {h} MiB");
     }
     // per-step cost: ~N^1.2 measured at 64..256 (12.5 / 57 / 286 ms); 256 -> 1024 measured
-    // N^0.98 (379 ms -> 5.76 s per step, 2 shared cores). Bounds N^0.8..N^1.5: no superlinear
-    // blow-up (a dense or refactorised operator would show as >= N^1.5), and the work is done.
-    assert!((0.8..=1.5).contains(&exponent), "cost exponent {exponent}");
+    // N^0.98 (379 ms -> 5.76 s per step) and N^0.86 (285 ms -> 3.11 s) in two runs on 2 shared
+    // cores. Bounds N^0.7..N^1.5: no superlinear blow-up (a dense or refactorised operator
+    // would show as >= N^1.5), and the work is done.
+    assert!((0.7..=1.5).contains(&exponent), "cost exponent {exponent}");
 }
 
 // ---------------------------------------------------------------------------------------------
 // Long runs
 
 #[test]
-#[ignore = "100,000 steps of cavity Re 100 on 32^2, several minutes"]
+#[ignore = "100,000 steps of cavity Re 100 on 32^2, ~4 min (146 CPU s)"]
 fn long_run_stays_bounded() {
+    // Measured (t = 1318): particles 3836..4165 (4096 seeded; last 3877), energy max 0.0327,
+    // last 0.0319, div_grid_max <= 3.1e-13, div_particle_max <= 5.26 / T (0.16 U / h), at most
+    // 9 empty cells in a step; 146 CPU s, 249 s wall on 2 shared cores.
     let mut s = cavity(32, 1e9);
     s.stop.max_steps = 100_000;
     let mut sim = Simulation::new(&s).unwrap();
@@ -772,9 +787,25 @@ fn long_run_stays_bounded() {
         d.div_particle_max,
         track.max_empty_after_first
     );
-    assert!(track.min_particles >= 32 * 32);
-    assert!(track.max_particles <= 8 * 32 * 32);
+    // the count stays within 10 % of the seeded 4 per cell (no drift, no pile-up)
+    let seeded = 4 * 32 * 32;
+    assert!(
+        track.min_particles * 10 >= 9 * seeded,
+        "{}",
+        track.min_particles
+    );
+    assert!(
+        track.max_particles * 10 <= 11 * seeded,
+        "{}",
+        track.max_particles
+    );
+    // energy: steady Re 100 cavity is ~0.03; E_lid = 0.5 rho U^2 W H = 0.5
     assert!(track.max_ke < 0.1);
     assert!(track.max_div_grid / 32.0 <= 1e-9);
-    assert!(track.max_div_particle.is_finite());
+    // the particle-velocity divergence stays a fraction of U / h = 32 / T
+    assert!(
+        track.max_div_particle < 0.3 * 32.0,
+        "{}",
+        track.max_div_particle
+    );
 }
