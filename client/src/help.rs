@@ -71,6 +71,7 @@ pub const PLOT: &str = "Examples:
   mlemp-client plot runs/c32 --field vorticity --out c32-w.png
   mlemp-client plot runs/c32 --field all --streamlines --width 1800 --height 1000";
 
+#[allow(dead_code)] // for the `study` subcommand, not merged yet
 pub const STUDY: &str = "Examples:
   mlemp-client study cases/studies/cavity-re100.json --out studies/re100
   mlemp-client study cases/studies/cavity-re100.json --jobs 2 --only grid.nx=32 --out studies/re100-32

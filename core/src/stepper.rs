@@ -388,6 +388,11 @@ impl Simulation {
     fn check_blowup(&self, d: &Diagnostics, umax: f64) -> Result<(), StepError> {
         let finite = d.kinetic_energy.is_finite()
             && umax.is_finite()
+            && (&self.parts.x, &self.parts.y, &self.parts.u, &self.parts.v)
+                .into_par_iter()
+                .all(|(x, y, u, v)| {
+                    x.is_finite() && y.is_finite() && u.is_finite() && v.is_finite()
+                })
             && self
                 .p
                 .iter()
