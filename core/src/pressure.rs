@@ -18,6 +18,44 @@ use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{MatMut, Side};
 
+/// `(u, v) -= scale * grad q` on the active faces, for a cell field given by `q_at` (None in
+/// solid cells); beyond an outflow face `q = -q_inner` (`q = 0` on the face).
+pub fn subtract_gradient(
+    grid: &MacGrid,
+    u: &mut [f64],
+    v: &mut [f64],
+    q_at: impl Fn(usize) -> Option<f64>,
+    scale: f64,
+) {
+    let (nx, ny) = (grid.nx, grid.ny);
+    for j in 0..ny {
+        for i in 0..grid.nux {
+            let k = j * grid.nux + i;
+            if !grid.u_active(k) {
+                continue;
+            }
+            let l = (i > 0 || grid.periodic_x()).then(|| j * nx + (i + nx - 1) % nx);
+            let r = (i < nx || grid.periodic_x()).then(|| j * nx + i % nx);
+            if let Some((a, b)) = pair(l.and_then(&q_at), r.and_then(&q_at)) {
+                u[k] -= scale * (b - a) / grid.dx;
+            }
+        }
+    }
+    for j in 0..grid.nvy {
+        for i in 0..nx {
+            let k = j * nx + i;
+            if !grid.v_active(k) {
+                continue;
+            }
+            let d = (j > 0 || grid.periodic_y()).then(|| ((j + ny - 1) % ny) * nx + i);
+            let t = (j < ny || grid.periodic_y()).then(|| (j % ny) * nx + i);
+            if let Some((a, b)) = pair(d.and_then(&q_at), t.and_then(&q_at)) {
+                v[k] -= scale * (b - a) / grid.dy;
+            }
+        }
+    }
+}
+
 /// Both neighbours' phi, with the Dirichlet ghost `-phi` where one is beyond an outflow face.
 fn pair(a: Option<f64>, b: Option<f64>) -> Option<(f64, f64)> {
     match (a, b) {
@@ -244,34 +282,7 @@ impl PressureSolver {
             let k = self.index[c];
             (k != usize::MAX).then(|| phi[k])
         };
-        // correct the active faces; beyond an outflow face phi = -phi_inner (phi = 0 on it)
-        for j in 0..grid.ny {
-            for i in 0..grid.nux {
-                let k = j * grid.nux + i;
-                if !grid.u_active(k) {
-                    continue;
-                }
-                let l = (i > 0 || grid.periodic_x()).then(|| j * nx + (i + nx - 1) % nx);
-                let r = (i < nx || grid.periodic_x()).then(|| j * nx + i % nx);
-                if let Some((a, b)) = pair(l.and_then(phi_at), r.and_then(phi_at)) {
-                    u[k] -= (b - a) / grid.dx;
-                }
-            }
-        }
-        let ny = grid.ny;
-        for j in 0..grid.nvy {
-            for i in 0..nx {
-                let k = j * nx + i;
-                if !grid.v_active(k) {
-                    continue;
-                }
-                let d = (j > 0 || grid.periodic_y()).then(|| ((j + ny - 1) % ny) * nx + i);
-                let t = (j < ny || grid.periodic_y()).then(|| (j % ny) * nx + i);
-                if let Some((a, b)) = pair(d.and_then(phi_at), t.and_then(phi_at)) {
-                    v[k] -= (b - a) / grid.dy;
-                }
-            }
-        }
+        subtract_gradient(grid, u, v, phi_at, 1.0);
         for (c, pc) in p.iter_mut().enumerate().take(grid.n_cells()) {
             *pc = match phi_at(c) {
                 Some(f) => rho * (f - mean) / dt,

@@ -41,6 +41,8 @@ pub struct Workspace {
     /// Implicit viscous operator (viscous scheme `grid_implicit`), built on first use.
     implicit: Option<viscous::implicit::ImplicitViscous>,
     p2g: p2g_kernel::P2gWorkspace,
+    /// Pressure increment of the incremental projection (`grid_implicit`).
+    p_inc: Vec<f64>,
 }
 
 impl Workspace {
@@ -58,6 +60,7 @@ impl Workspace {
             pv: Vec::new(),
             implicit: None,
             p2g: p2g_kernel::P2gWorkspace::default(),
+            p_inc: vec![0.0; grid.n_cells()],
         }
     }
 }
@@ -214,24 +217,38 @@ impl Simulation {
                 dt,
             ),
             ViscousScheme::GridImplicit => {
-                let iv = self
-                    .ws
-                    .implicit
+                // incremental pressure correction: the predictor carries the last pressure
+                // gradient, so a steady state satisfies nu lap u = grad p / rho for any dt
+                // (without it the backward-Euler splitting error dt nu lap grad p at the walls
+                // flattened the open Poiseuille profile by 2.9% at Re 12.5, CFL 1)
+                let Workspace {
+                    implicit,
+                    du,
+                    dv,
+                    u_p2g,
+                    v_p2g,
+                    u_new,
+                    v_new,
+                    ..
+                } = &mut self.ws;
+                du.copy_from_slice(u_p2g);
+                dv.copy_from_slice(v_p2g);
+                let (grid, p) = (&self.grid, &self.p);
+                crate::pressure::subtract_gradient(
+                    grid,
+                    du,
+                    dv,
+                    |c| (!grid.solid[c]).then(|| p[c]),
+                    dt / rho,
+                );
+                let iv = implicit
                     .get_or_insert_with(|| viscous::implicit::ImplicitViscous::new(&self.grid));
-                iv.step(
-                    &self.ws.u_p2g,
-                    &self.ws.v_p2g,
-                    &mut self.ws.u_new,
-                    &mut self.ws.v_new,
-                    nu,
-                    force,
-                    dt,
-                )
-                .map_err(|e| StepError {
-                    step: step_no,
-                    reason: Reason::Internal,
-                    message: e.to_string(),
-                })?;
+                iv.step(du, dv, u_new, v_new, nu, force, dt)
+                    .map_err(|e| StepError {
+                        step: step_no,
+                        reason: Reason::Internal,
+                        message: e.to_string(),
+                    })?;
             }
             ViscousScheme::Mps => {
                 self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
@@ -246,14 +263,24 @@ impl Simulation {
 
         // 4. projection
         let t0 = Instant::now();
+        let incremental = schemes.viscous == ViscousScheme::GridImplicit;
         let info = self.pressure.project(
             &self.grid,
             &mut self.ws.u_new,
             &mut self.ws.v_new,
-            &mut self.p,
+            if incremental {
+                &mut self.ws.p_inc
+            } else {
+                &mut self.p
+            },
             dt,
             rho,
         );
+        if incremental {
+            for (p, q) in self.p.iter_mut().zip(&self.ws.p_inc) {
+                *p += q;
+            }
+        }
         self.grid
             .fill_ghosts(&mut self.ws.u_new, &mut self.ws.v_new, Ghost::Mirror);
         let ms_pressure = ms(t0);

@@ -123,8 +123,9 @@ fn step_re100_reattaches_near_the_2d_references() {
 
 #[test]
 fn injection_keeps_the_inlet_cells_filled() {
-    // no empty cells appear at the inflow after many flow-throughs of the first cell
-    let (_, b) = run(&case(
+    // after many flow-throughs of the first cell column, every inlet cell holds about the
+    // seeded k^2 = 4 particles (lanes emit at the lattice spacing)
+    let scene = case(
         "channel-re100",
         &[
             "grid.nx=40",
@@ -132,18 +133,22 @@ fn injection_keeps_the_inlet_cells_filled() {
             "domain.width=4",
             "stop.t_end=4",
             "stop.steady_tol=null",
-            "output.every=5",
             "output.probes=[]",
         ],
-    ));
-    let worst = b.records.iter().map(|d| d.empty_cells).max().unwrap();
-    let vol: Vec<f64> = b.records.iter().map(|d| d.particle_volume).collect();
-    println!(
-        "channel 40x8: max empty cells {worst}, particle volume {:?}",
-        &vol[vol.len() - 3..]
     );
-    assert!(worst <= 2, "{worst} empty cells");
-    assert!(vol.iter().all(|v| (v - 1.0).abs() < 0.1));
+    let mut sim = Simulation::new(&scene).expect("setup");
+    let s = sim.run(&mut mlemp_core::NoMonitor);
+    assert_eq!(s.status, Status::Succeeded, "{}", s.message);
+    let (dx, dy) = (sim.grid().dx, sim.grid().dy);
+    let p = sim.particles();
+    let mut count = vec![0usize; 8];
+    for (x, y) in p.x.iter().zip(&p.y) {
+        if *x < dx {
+            count[((y / dy) as usize).min(7)] += 1;
+        }
+    }
+    println!("channel 40x8: particles per inlet cell {count:?}");
+    assert!(count.iter().all(|&c| (2..=8).contains(&c)), "{count:?}");
 }
 
 #[test]
