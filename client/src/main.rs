@@ -2,6 +2,7 @@
 //! run directories, and run parameter studies.
 
 mod bench;
+mod centre_field;
 mod compare;
 mod fields_cmd;
 mod help;
@@ -11,6 +12,7 @@ mod jobs;
 mod plot;
 mod run;
 mod rundir;
+mod streamlines;
 mod submit;
 mod watch;
 
