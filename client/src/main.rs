@@ -13,6 +13,7 @@ mod plot;
 mod run;
 mod rundir;
 mod streamlines;
+mod study;
 mod submit;
 mod watch;
 
@@ -81,6 +82,10 @@ enum Command {
     /// (against Ghia et al. 1982 for cavity runs) as a PNG.
     #[command(after_help = help::PLOT)]
     Plot(plot::PlotArgs),
+    /// Run a parameter study (every variant of a study file, locally or on a server): error,
+    /// CPU seconds, steps and peak memory per variant as study.csv, study.json and a Pareto plot.
+    #[command(after_help = help::STUDY)]
+    Study(study::StudyArgs),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish) to stdout.
     #[command(after_help = help::COMPLETIONS)]
     Completions(help::CompletionsArgs),
@@ -135,6 +140,7 @@ fn main() -> ExitCode {
         Command::Result(a) => jobs::result(&a),
         Command::Compare(a) => compare::compare(&a),
         Command::Plot(a) => plot::plot(&a),
+        Command::Study(a) => study::study(&a),
         Command::Completions(a) => help::completions::<Cli>(&a),
     }
 }

@@ -477,3 +477,77 @@ fn interrupt_on_non_tty_leaves_job_running_and_cancel_then_watch_exits_3() {
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     assert!(no_control(&o.stdout) && no_control(&o.stderr));
 }
+
+#[test]
+fn study_with_a_server_submits_every_variant_and_records_its_outcome() {
+    let srv = Srv::start(|_| {});
+    let tmp = tempfile::tempdir().expect("tempdir");
+    // zip: (8^2, implicit viscous) succeeds, (16^2, explicit viscous at dt = 0.5) diverges
+    let study = serde_json::json!({
+        "name": "remote",
+        "base": workspace().join("cases/cavity-re100.json"),
+        "mode": "zip",
+        "axes": [
+            {"path": ["grid.nx", "grid.ny"], "values": [8, 16], "name": "n"},
+            {"path": "schemes.viscous", "values": ["grid_implicit", "grid"]}
+        ],
+        "set": {"time.dt": 0.5, "stop.t_end": 10, "output.average_over": null,
+                "stop.steady_tol": null}
+    });
+    let file = tmp.path().join("remote.json");
+    std::fs::write(&file, study.to_string()).expect("write");
+    let out = tmp.path().join("out");
+    let o = bin()
+        .arg("study")
+        .arg(&file)
+        .args(["--json", "--jobs", "2", "--server", &srv.url, "--out"])
+        .arg(&out)
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let doc: Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert!(
+        doc["runner"]
+            .as_str()
+            .is_some_and(|r| r.starts_with("server "))
+    );
+    let rows = doc["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 2, "{doc}");
+    let (ok, bad) = (&rows[0], &rows[1]);
+    assert_eq!(ok["status"], "succeeded", "{ok}");
+    assert!(
+        ok["error"].as_f64().is_some_and(|e| e > 0.0 && e < 1.0),
+        "{ok}"
+    );
+    assert_eq!(ok["steps"], 20, "{ok}");
+    assert!(ok["job"].as_str().is_some_and(|j| !j.is_empty()), "{ok}");
+    // the server measures its solver pool's CPU time; peak memory of a job is not available
+    assert!(
+        ok["cpu_s"].is_null() || ok["cpu_s"].as_f64().is_some_and(|c| c >= 0.0),
+        "{ok}"
+    );
+    assert!(ok["peak_rss_mib"].is_null(), "{ok}");
+    assert!(out.join("runs/000/result.json").is_file());
+    assert_eq!(bad["status"], "diverged", "{bad}");
+    assert!(
+        bad["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("diverged")),
+        "{bad}"
+    );
+    assert!(out.join("study.csv").is_file() && out.join("pareto.png").is_file());
+
+    // a server that is not there: exit 4 before anything runs
+    let port = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        l.local_addr().expect("addr").port()
+    };
+    let o = bin()
+        .arg("study")
+        .arg(&file)
+        .args(["--server", &format!("http://127.0.0.1:{port}"), "--out"])
+        .arg(tmp.path().join("none"))
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+}
