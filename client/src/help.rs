@@ -72,15 +72,16 @@ pub const PLOT: &str = "Examples:
   mlemp-client plot runs/c32 --field all --streamlines --width 1800 --height 1000";
 
 pub const STUDY: &str = "Examples:
-  mlemp-client study cases/studies/cavity-re100.json --out studies/re100
-  mlemp-client study cases/studies/cavity-re100.json --jobs 2 --only grid.nx=32 --out studies/re100-32
+  mlemp-client study cases/studies/cavity-re100.json --out runs/re100
+  mlemp-client study cases/studies/cavity-re100.json --jobs 2 --only grid.nx=32 --out runs/re100-32
   mlemp-client study my-study.json --check
   mlemp-client study my-study.json --server http://host:8080 --json
 
 The study file format is described in cases/studies/README.md.
 
 Exit codes: 0 the study ran (failed or diverged variants are rows of the table), 2 invalid
-study file (every error printed with its JSON pointer), 6 I/O errors (cannot write --out).";
+study file (every error printed with its JSON pointer), 4 / 5 with --server: the server cannot
+be reached / refuses the token (nothing is run or written), 6 I/O errors (cannot write --out).";
 
 pub const COMPLETIONS: &str = "Examples:
   mlemp-client completions bash > ~/.local/share/bash-completion/completions/mlemp-client

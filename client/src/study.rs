@@ -57,7 +57,7 @@
 //! copies), CPU s, wall s, steps and peak RSS MiB. A failed variant is a row with its reason; the
 //! study carries on.
 //!
-//! # Output (in `--out`, default `studies/<name>`)
+//! # Output (in `--out`, default `runs/studies/<name>`)
 //! `study.csv`, `study.json`, `pareto.png` (log error against log CPU seconds, one series per
 //! scheme, the Pareto front as a line), `runs/<id>/` (each variant's run directory),
 //! `runs/<id>.scene.json` (the variant's scene) and, locally, `runs/<id>.log` (its output).
@@ -83,7 +83,7 @@ pub struct StudyArgs {
     /// Variants run at the same time (local child processes, or jobs in flight with --server).
     #[arg(long, short, default_value_t = 1)]
     pub jobs: usize,
-    /// Output directory. Default: studies/<study name>.
+    /// Output directory. Default: runs/studies/<study name>.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Submit the variants to this job server instead of running them here.
@@ -1337,13 +1337,16 @@ fn run_all_remote(
     variants: &[Variant],
     runs: &Path,
     jobs: usize,
+    make_runs: impl FnOnce() -> Result<(), ApiError>,
 ) -> Result<Vec<Row>, ApiError> {
     use futures_util::StreamExt;
     let rt = http::runtime()?;
     rt.block_on(async {
         let api = Api::new(srv)?;
-        // fail early (and with the right exit code) when the server is not there
+        // fail early (and with the right exit code), before creating anything, when the server
+        // is not there or refuses the token
         api.get_json("/v1/version").await?;
+        make_runs()?;
         let total = variants.len();
         let mut done = 0usize;
         let mut rows: Vec<Option<Row>> = vec![None; total];
@@ -1411,6 +1414,52 @@ fn fmt_num(x: f64) -> String {
         format!("{x:.3e}")
     } else {
         format!("{x:.5}")
+    }
+}
+
+/// Ticks of a log10 axis spanning [lo, hi] (log10 units): (position, is a power of ten,
+/// labelled). Every 1..9 x 10^d is a tick; 1, 2 and 5 are labelled (every one when the axis spans
+/// less than a decade, only the powers of ten beyond four decades).
+fn log_ticks(lo: f64, hi: f64) -> Vec<(f64, bool, bool)> {
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Vec::new();
+    }
+    let span = hi - lo;
+    let mut out = Vec::new();
+    for d in (lo.floor() as i32)..=(hi.ceil() as i32) {
+        for m in 1..=9 {
+            let lv = (f64::from(m) * 10f64.powi(d)).log10();
+            if lv < lo || lv > hi {
+                continue;
+            }
+            let labelled = if span < 1.0 {
+                true
+            } else if span > 4.0 {
+                m == 1
+            } else {
+                matches!(m, 1 | 2 | 5)
+            };
+            out.push((lv, m == 1, labelled));
+        }
+    }
+    out
+}
+
+/// An axis tick label: three significant digits, trailing zeros dropped (`0.005`, `20`).
+fn axis_num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let mag = x.abs().log10().floor();
+    if !(-4.0..5.0).contains(&mag) {
+        return format!("{x:.1e}");
+    }
+    let decimals = (2.0 - mag).max(0.0) as usize;
+    let t = format!("{x:.decimals$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
     }
 }
 
@@ -1687,6 +1736,7 @@ pub fn table(study: &Study, rows: &[Row], info: &RunInfo) -> String {
 /// Draw the Pareto plot (log error against log cost) to RGB pixels.
 pub fn pareto_plot(study: &Study, rows: &[Row], w: u32, h: u32) -> Result<Vec<u8>, String> {
     use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
     crate::plot::register_font()?;
     let (cost_label, cost) = costs(rows);
     let pts: Vec<(&Row, f64)> = rows
@@ -1710,13 +1760,16 @@ pub fn pareto_plot(study: &Study, rows: &[Row], w: u32, h: u32) -> Result<Vec<u8
             (a.min(x), b.max(x))
         });
         if lo.is_finite() && hi.is_finite() {
-            (lo / 1.6, hi * 1.6)
+            (lo / 1.4, hi * 1.4)
         } else {
             (0.1, 10.0)
         }
     };
+    // axes in log10 units, with decade ticks drawn here (plotters' log axis labels nothing
+    // below its first power of ten)
     let (x0, x1) = bounds(&mut pts.iter().map(|p| p.1));
     let (y0, y1) = bounds(&mut pts.iter().map(|p| p.0.error));
+    let (lx0, lx1, ly0, ly1) = (x0.log10(), x1.log10(), y0.log10(), y1.log10());
     let schemes: Vec<String> = rows
         .iter()
         .map(|r| r.scheme.clone())
@@ -1754,21 +1807,50 @@ pub fn pareto_plot(study: &Study, rows: &[Row], w: u32, h: u32) -> Result<Vec<u8
                 .margin(15)
                 .x_label_area_size(45)
                 .y_label_area_size(70)
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+                .build_cartesian_2d(lx0..lx1, ly0..ly1)?;
             chart
                 .configure_mesh()
+                .disable_mesh()
+                .x_labels(0)
+                .y_labels(0)
                 .x_desc(cost_label)
                 .y_desc("error (max of the primary metrics)")
-                .label_style(("sans-serif", 14))
                 .axis_desc_style(("sans-serif", 15))
-                .x_label_formatter(&|v| fmt_num(*v))
-                .y_label_formatter(&|v| fmt_num(*v))
                 .draw()?;
+            let label = ("sans-serif", 14).into_font();
+            for (lv, major, labelled) in log_ticks(lx0, lx1) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(lv, ly0), (lv, ly1)],
+                    BLACK.mix(if major { 0.3 } else { 0.08 }),
+                )))?;
+                if labelled {
+                    let (px, py) = chart.backend_coord(&(lv, ly0));
+                    let st = label
+                        .clone()
+                        .into_text_style(&root)
+                        .pos(Pos::new(HPos::Center, VPos::Top));
+                    root.draw(&Text::new(axis_num(10f64.powf(lv)), (px, py + 6), st))?;
+                }
+            }
+            for (lv, major, labelled) in log_ticks(ly0, ly1) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(lx0, lv), (lx1, lv)],
+                    BLACK.mix(if major { 0.3 } else { 0.08 }),
+                )))?;
+                if labelled {
+                    let (px, py) = chart.backend_coord(&(lx0, lv));
+                    let st = label
+                        .clone()
+                        .into_text_style(&root)
+                        .pos(Pos::new(HPos::Right, VPos::Center));
+                    root.draw(&Text::new(axis_num(10f64.powf(lv)), (px - 6, py), st))?;
+                }
+            }
             if front_ids.len() >= 2 {
                 let line: Vec<(f64, f64)> = front_ids
                     .iter()
                     .filter_map(|id| pts.iter().find(|(r, _)| &r.id == id))
-                    .map(|(r, c)| (*c, r.error))
+                    .map(|(r, c)| (c.log10(), r.error.log10()))
                     .collect();
                 chart
                     .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))?
@@ -1782,7 +1864,7 @@ pub fn pareto_plot(study: &Study, rows: &[Row], w: u32, h: u32) -> Result<Vec<u8
                 let mine: Vec<(f64, f64, String)> = pts
                     .iter()
                     .filter(|(r, _)| &r.scheme == sch)
-                    .map(|(r, c)| (*c, r.error, r.resolution.clone()))
+                    .map(|(r, c)| (c.log10(), r.error.log10(), r.resolution.clone()))
                     .collect();
                 if mine.is_empty() {
                     continue;
@@ -1896,12 +1978,12 @@ pub fn study(a: &StudyArgs) -> ExitCode {
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("studies").join(&study.name));
+        .unwrap_or_else(|| PathBuf::from("runs").join("studies").join(&study.name));
     let runs = out.join("runs");
-    if let Err(e) = std::fs::create_dir_all(&runs) {
-        eprintln!("error: creating {}: {e}", runs.display());
-        return ExitCode::from(http::code::OTHER);
-    }
+    let make_runs = || {
+        std::fs::create_dir_all(&runs)
+            .map_err(|e| ApiError::Other(format!("creating {}: {e}", runs.display())))
+    };
     eprintln!(
         "study {}: {} variant(s), {} at a time -> {}",
         study.name,
@@ -1910,21 +1992,27 @@ pub fn study(a: &StudyArgs) -> ExitCode {
         out.display()
     );
     let (rows, info) = match &a.server {
-        None => (
-            run_all_local(&study, &variants, &runs, a.jobs, a.threads),
-            RunInfo {
-                runner: "local".into(),
-                jobs: a.jobs,
-                threads: Some(a.threads),
-                out: out.clone(),
-            },
-        ),
+        None => {
+            if let Err(e) = make_runs() {
+                eprintln!("error: {}", e.message());
+                return ExitCode::from(http::code::OTHER);
+            }
+            (
+                run_all_local(&study, &variants, &runs, a.jobs, a.threads),
+                RunInfo {
+                    runner: "local".into(),
+                    jobs: a.jobs,
+                    threads: Some(a.threads),
+                    out: out.clone(),
+                },
+            )
+        }
         Some(url) => {
             let srv = ServerArgs {
                 server: url.clone(),
                 token: a.token.clone(),
             };
-            match run_all_remote(&srv, &study, &variants, &runs, a.jobs) {
+            match run_all_remote(&srv, &study, &variants, &runs, a.jobs, make_runs) {
                 Ok(r) => (
                     r,
                     RunInfo {
@@ -2153,6 +2241,32 @@ mod tests {
         let c: BTreeMap<String, f64> = [("couette_max_err_over_u".to_string(), 0.004)].into();
         assert_eq!(primary_error(&c), 0.004);
         assert!(primary_error(&BTreeMap::new()).is_nan());
+    }
+
+    #[test]
+    fn log_ticks_cover_the_range() {
+        // 0.003 .. 0.02: ticks at 3..9 e-3 and 1, 2 e-2; labels at 5e-3, 1e-2, 2e-2 (span < 1
+        // decade: every tick labelled)
+        let t = log_ticks(0.003f64.log10(), 0.02f64.log10());
+        let vals: Vec<f64> = t.iter().map(|(v, _, _)| 10f64.powf(*v)).collect();
+        assert_eq!(vals.len(), 9, "{vals:?}");
+        assert!((vals[0] - 0.003).abs() < 1e-12 && (vals[8] - 0.02).abs() < 1e-12);
+        assert!(t.iter().all(|(_, _, l)| *l));
+        assert_eq!(t.iter().filter(|(_, major, _)| *major).count(), 1);
+        // 1 .. 1000: 1, 2, 5 labelled per decade
+        let t = log_ticks(0.0, 3.0);
+        let labelled = t.iter().filter(|(_, _, l)| *l).count();
+        assert_eq!(labelled, 10);
+    }
+
+    #[test]
+    fn axis_labels_are_short() {
+        assert_eq!(axis_num(0.005), "0.005");
+        assert_eq!(axis_num(0.00517), "0.00517");
+        assert_eq!(axis_num(20.0), "20");
+        assert_eq!(axis_num(2.5), "2.5");
+        assert_eq!(axis_num(1234.0), "1234");
+        assert_eq!(axis_num(3e-6), "3.0e-6");
     }
 
     #[test]

@@ -550,4 +550,8 @@ fn study_with_a_server_submits_every_variant_and_records_its_outcome() {
         .output()
         .expect("spawn");
     assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    assert!(
+        !tmp.path().join("none").exists(),
+        "nothing written without a server"
+    );
 }
