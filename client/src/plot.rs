@@ -401,6 +401,68 @@ struct Profile {
     /// coordinate along the line, value
     points: Vec<(f64, f64)>,
     reference: Vec<(f64, f64)>,
+    /// Legend text of the reference points.
+    ref_label: String,
+}
+
+/// The analytic or published reference of a probe for the scene's `output.reference`:
+/// open channels' steady profiles u(y), the developed centreline 1.5 U_mean of a developing
+/// channel, and the step's 2-D reattachment point on the bottom-wall velocity u(x).
+fn open_reference(
+    scene: &mlemp_core::Scene,
+    comp: char,
+    vertical: bool,
+    coord: &[f64],
+) -> Option<(Vec<(f64, f64)>, String)> {
+    use mlemp_core::scene::{Boundary, Reference, Side};
+    let reference = scene.output.reference?;
+    let h = scene.domain.height;
+    let mean = Side::ALL
+        .iter()
+        .find_map(|&s| match scene.boundaries.get(s) {
+            Boundary::Inflow { velocity, .. } => Some(*velocity),
+            _ => None,
+        });
+    let (c0, c1) = coord
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &c| {
+            (a.min(c), b.max(c))
+        });
+    let line = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+        (0..=20)
+            .map(|k| c0 + (c1 - c0) * k as f64 / 20.0)
+            .map(|c| (c, f(c)))
+            .collect()
+    };
+    match (reference, comp, vertical) {
+        (Reference::PoiseuilleOpen | Reference::Channel, 'u', true) => {
+            let um = mean?;
+            Some((
+                line(&|y| 6.0 * um * y * (h - y) / (h * h)),
+                "developed parabola".into(),
+            ))
+        }
+        (Reference::Channel, 'u', false) => {
+            let um = mean?;
+            Some((line(&|_| 1.5 * um), "1.5 U_mean (developed)".into()))
+        }
+        (Reference::CouetteOpen, 'u', true) => {
+            let uw = match &scene.boundaries.top {
+                Boundary::Wall { velocity } => velocity[0],
+                _ => return None,
+            };
+            Some((line(&|y| uw * y / h), "u = U y / H".into()))
+        }
+        (Reference::BackwardFacingStep { re }, 'u', false) => {
+            let (xs, s) = mlemp_core::metrics::step_geometry(scene)?;
+            let (x1, _, _) = mlemp_core::reference::bfs_reattachment(re?)?;
+            Some((
+                vec![(xs + x1 * s, 0.0)],
+                format!("2-D reattachment x1/S = {x1}"),
+            ))
+        }
+        _ => None,
+    }
 }
 
 fn probe_profiles(result: &Value, scene: Option<&Value>) -> Vec<Profile> {
@@ -412,6 +474,7 @@ fn probe_profiles(result: &Value, scene: Option<&Value>) -> Vec<Profile> {
         .filter(|r| r.get("kind").and_then(Value::as_str) == Some("ghia1982"))
         .and_then(|r| r.get("re").and_then(Value::as_u64))
         .and_then(|r| u32::try_from(r).ok());
+    let parsed = scene.and_then(|s| mlemp_core::Scene::from_value(s).ok());
     let arr = |p: &Value, k: &str| -> Vec<f64> {
         p.get(k)
             .and_then(Value::as_array)
@@ -428,35 +491,51 @@ fn probe_profiles(result: &Value, scene: Option<&Value>) -> Vec<Profile> {
             a.iter().copied().fold(f64::NEG_INFINITY, f64::max)
                 - a.iter().copied().fold(f64::INFINITY, f64::min)
         };
-        // a vertical line shows u(y), a horizontal one v(x)
+        // a vertical line shows u(y), a horizontal one v(x), unless the name says `u_` / `v_`
         let vertical = span(&y) >= span(&x);
-        let (coord, val, comp) = if vertical {
-            (&y, &u, 'u')
+        let comp = if name.starts_with("u_") {
+            'u'
+        } else if name.starts_with("v_") {
+            'v'
+        } else if vertical {
+            'u'
         } else {
-            (&x, &v, 'v')
+            'v'
         };
+        let coord = if vertical { &y } else { &x };
+        let val = if comp == 'u' { &u } else { &v };
         let points: Vec<(f64, f64)> = coord
             .iter()
             .zip(val.iter())
             .filter(|(c, v)| c.is_finite() && v.is_finite())
             .map(|(c, v)| (*c, *v))
             .collect();
-        let reference = ghia_re
+        let ghia = ghia_re
             .and_then(|re| mlemp_core::reference::ghia(re, comp))
             .map(|t| {
-                t.coord
-                    .iter()
-                    .zip(&t.value)
-                    .map(|(c, v)| (*c, *v))
-                    .collect()
+                (
+                    t.coord
+                        .iter()
+                        .zip(&t.value)
+                        .map(|(c, v)| (*c, *v))
+                        .collect(),
+                    "Ghia et al. 1982".to_string(),
+                )
+            });
+        let (reference, ref_label) = ghia
+            .or_else(|| {
+                parsed
+                    .as_ref()
+                    .and_then(|sc| open_reference(sc, comp, vertical, coord))
             })
             .unwrap_or_default();
         out.push(Profile {
             name: name.clone(),
             coord_label: if vertical { "y" } else { "x" },
-            value_label: if vertical { "u" } else { "v" },
+            value_label: if comp == 'u' { "u" } else { "v" },
             points,
             reference,
+            ref_label,
         });
     }
     out
@@ -515,7 +594,7 @@ where
                     .iter()
                     .map(|&(c, v)| Circle::new((c, v), 4, RED.filled())),
             )?
-            .label("Ghia et al. 1982")
+            .label(p.ref_label.clone())
             .legend(|(x, y)| Circle::new((x + 9, y), 4, RED.filled()));
     }
     chart
@@ -780,5 +859,44 @@ pub fn plot(a: &PlotArgs) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(6)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(name: &str) -> mlemp_core::Scene {
+        let path = format!("{}/../cases/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(path).expect("case");
+        mlemp_core::Scene::from_json(&text).expect("valid case")
+    }
+
+    #[test]
+    fn open_cases_get_their_reference_curves() {
+        let coord: Vec<f64> = (0..=10).map(|k| k as f64 / 10.0).collect();
+        // channel: the developed centreline 1.5 U_mean on u(x), the parabola on u(y)
+        let ch = case("channel-re100");
+        let (line, label) = open_reference(&ch, 'u', false, &coord).unwrap();
+        assert!(
+            line.iter().all(|&(_, u)| (u - 1.5).abs() < 1e-12),
+            "{label}"
+        );
+        let (par, _) = open_reference(&ch, 'u', true, &coord).unwrap();
+        let mid = par.iter().find(|(y, _)| (y - 0.5).abs() < 1e-9).unwrap();
+        assert!((mid.1 - 1.5).abs() < 1e-12);
+        // step: one point on the bottom-wall velocity at x_step + x1/S * S
+        let st = case("step-re100");
+        let (pt, label) = open_reference(&st, 'u', false, &coord).unwrap();
+        let (x1, _, _) = mlemp_core::reference::bfs_reattachment(100.0).unwrap();
+        assert_eq!(pt.len(), 1);
+        assert!(
+            (pt[0].0 - (2.0 + x1)).abs() < 1e-12 && pt[0].1 == 0.0,
+            "{label}"
+        );
+        // open Couette: the linear profile; the cavity has none here (Ghia is handled apart)
+        let (lin, _) = open_reference(&case("couette-open-re100"), 'u', true, &coord).unwrap();
+        assert!(lin.iter().all(|&(y, u)| (u - y).abs() < 1e-12));
+        assert!(open_reference(&case("cavity-re100"), 'u', true, &coord).is_none());
     }
 }
