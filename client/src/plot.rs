@@ -294,11 +294,15 @@ where
         .filter(|x| x.is_finite())
         .fold(0.0f64, f64::max)
         .max(1e-300);
+    // about 24 arrows along the longer axis and at least 8 rows/columns along the shorter one
+    // (elongated domains such as the step); each component scaled to its own lattice spacing,
+    // as the panel scales each axis to its extent
     let step = (g.nx.max(g.ny) / 24).max(1);
-    let len = step as f64 * g.dx.min(g.dy) * 0.9 / smax;
+    let (sx, sy) = (step.min((g.nx / 8).max(1)), step.min((g.ny / 8).max(1)));
+    let (lx, ly) = (sx as f64 * g.dx * 0.9 / smax, sy as f64 * g.dy * 0.9 / smax);
     let mut arrows = Vec::new();
-    for j in (step / 2..g.ny).step_by(step) {
-        for i in (step / 2..g.nx).step_by(step) {
+    for j in (sy / 2..g.ny).step_by(sy) {
+        for i in (sx / 2..g.nx).step_by(sx) {
             let k = j * g.nx + i;
             let (a, b) = (
                 d.u.get(k).copied().unwrap_or(f64::NAN),
@@ -308,7 +312,7 @@ where
                 continue;
             }
             let (x, y) = g.centre(i, j);
-            let (ex, ey) = (x + a * len, y + b * len);
+            let (ex, ey) = (x + a * lx, y + b * ly);
             // head: two short strokes back from the tip
             let (hx, hy) = ((ex - x) * 0.3, (ey - y) * 0.3);
             let (l1, l2) = (
