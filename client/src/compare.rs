@@ -10,8 +10,8 @@ use std::process::ExitCode;
 pub struct CompareArgs {
     /// Run directory (from `run --out` or `submit --wait --out`).
     pub dir: PathBuf,
-    /// Largest accepted maximum error (metrics named `*_max_abs*` or `*_max_err*`, in units of
-    /// the reference velocity scale).
+    /// Largest accepted error (metrics named `*_max_abs*`, `*_max_err*`, `*profile_err*` (in
+    /// units of the reference velocity scale) or `*_rel_err*` (relative, by magnitude)).
     #[arg(long, default_value_t = 0.05)]
     pub tolerance: f64,
     /// Print the table as JSON.
@@ -19,9 +19,41 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
-/// A metric that is a maximum error, checked against the tolerance.
+/// A metric that is an error against the reference, checked against the tolerance: maximum
+/// errors (cavity, channels: `*_max_abs*`, `*_max_err*`, `profile_err_*`) and relative errors
+/// (development length, reattachment: `*_rel_err*`).
 pub fn is_max_error(name: &str) -> bool {
-    name.contains("max_abs") || name.contains("max_err")
+    name.contains("max_abs")
+        || name.contains("max_err")
+        || name.contains("profile_err")
+        || name.contains("rel_err")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_max_error;
+
+    #[test]
+    fn error_metrics_of_every_reference_are_checked() {
+        for m in [
+            "ghia_u_max_abs",
+            "couette_max_err_over_u",
+            "profile_err_mid_third",
+            "outlet_profile_max_err_over_umax",
+            "development_length_rel_err",
+            "reattachment_rel_err_instantaneous",
+        ] {
+            assert!(is_max_error(m), "{m}");
+        }
+        for m in [
+            "flux_in",
+            "particle_volume",
+            "reattachment_x_over_s",
+            "ghia_u_rms",
+        ] {
+            assert!(!is_max_error(m), "{m}");
+        }
+    }
 }
 
 /// Rows (name, value, checked, within tolerance).
