@@ -29,33 +29,6 @@ pub fn is_max_error(name: &str) -> bool {
         || name.contains("rel_err")
 }
 
-#[cfg(test)]
-mod tests {
-    use super::is_max_error;
-
-    #[test]
-    fn error_metrics_of_every_reference_are_checked() {
-        for m in [
-            "ghia_u_max_abs",
-            "couette_max_err_over_u",
-            "profile_err_mid_third",
-            "outlet_profile_max_err_over_umax",
-            "development_length_rel_err",
-            "reattachment_rel_err_instantaneous",
-        ] {
-            assert!(is_max_error(m), "{m}");
-        }
-        for m in [
-            "flux_in",
-            "particle_volume",
-            "reattachment_x_over_s",
-            "ghia_u_rms",
-        ] {
-            assert!(!is_max_error(m), "{m}");
-        }
-    }
-}
-
 /// Rows (name, value, checked, within tolerance).
 pub fn rows(result: &Value, tol: f64) -> Vec<(String, f64, bool, bool)> {
     let Some(m) = result.get("metrics").and_then(Value::as_object) else {
@@ -141,5 +114,32 @@ pub fn compare(a: &CompareArgs) -> ExitCode {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_max_error;
+
+    #[test]
+    fn error_metrics_of_every_reference_are_checked() {
+        for m in [
+            "ghia_u_max_abs",
+            "couette_max_err_over_u",
+            "profile_err_mid_third",
+            "outlet_profile_max_err_over_umax",
+            "development_length_rel_err",
+            "reattachment_rel_err_instantaneous",
+        ] {
+            assert!(is_max_error(m), "{m}");
+        }
+        for m in [
+            "flux_in",
+            "particle_volume",
+            "reattachment_x_over_s",
+            "ghia_u_rms",
+        ] {
+            assert!(!is_max_error(m), "{m}");
+        }
     }
 }
