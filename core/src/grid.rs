@@ -25,6 +25,8 @@ pub enum Ghost {
     Mirror,
     /// Zero normal gradient: ghost = inner (pressure gradients).
     Copy,
+    /// Zero at the wall: ghost = -inner (increments of a no-slip velocity).
+    Odd,
 }
 
 /// A bilinear stencil on one face grid: nodes `a0, a1` with weight `ta` along the face's own
@@ -233,6 +235,24 @@ impl MacGrid {
         a * (1.0 - ty) + b * ty
     }
 
+    /// Value and gradient `[u, du/dx, du/dy]` of the bilinear u interpolant on a stencil from
+    /// [`MacGrid::u_stencil`] (the gradient of the same piecewise-bilinear function).
+    #[inline]
+    pub fn eval_u_grad(&self, st: &Stencil, u: &[f64], ghost: Ghost) -> [f64; 3] {
+        let (i0, i1, tx, j0, ty) = (st.a0, st.a1, st.ta, st.b0, st.tb);
+        let a0 = self.u_row_value(u, i0, j0, ghost);
+        let a1 = self.u_row_value(u, i1, j0, ghost);
+        let b0 = self.u_row_value(u, i0, j0 + 1, ghost);
+        let b1 = self.u_row_value(u, i1, j0 + 1, ghost);
+        let a = a0 * (1.0 - tx) + a1 * tx;
+        let b = b0 * (1.0 - tx) + b1 * tx;
+        [
+            a * (1.0 - ty) + b * ty,
+            ((a1 - a0) * (1.0 - ty) + (b1 - b0) * ty) / self.dx,
+            (b - a) / self.dy,
+        ]
+    }
+
     /// Value of u at face column `i`, row `j` (j may be -1 or ny: ghost rows).
     #[inline]
     fn u_row_value(&self, u: &[f64], i: usize, j: isize, ghost: Ghost) -> f64 {
@@ -253,6 +273,7 @@ impl MacGrid {
         match ghost {
             Ghost::Mirror => 2.0 * wall - vin,
             Ghost::Copy => vin,
+            Ghost::Odd => -vin,
         }
     }
 
@@ -288,6 +309,24 @@ impl MacGrid {
         a * (1.0 - ty) + b * ty
     }
 
+    /// Value and gradient `[v, dv/dx, dv/dy]` of the bilinear v interpolant on a stencil from
+    /// [`MacGrid::v_stencil`].
+    #[inline]
+    pub fn eval_v_grad(&self, st: &Stencil, v: &[f64], ghost: Ghost) -> [f64; 3] {
+        let (j0, j1, ty, i0, tx) = (st.a0, st.a1, st.ta, st.b0, st.tb);
+        let a0 = self.v_col_value(v, i0, j0, ghost);
+        let a1 = self.v_col_value(v, i0 + 1, j0, ghost);
+        let b0 = self.v_col_value(v, i0, j1, ghost);
+        let b1 = self.v_col_value(v, i0 + 1, j1, ghost);
+        let a = a0 * (1.0 - tx) + a1 * tx;
+        let b = b0 * (1.0 - tx) + b1 * tx;
+        [
+            a * (1.0 - ty) + b * ty,
+            ((a1 - a0) * (1.0 - ty) + (b1 - b0) * ty) / self.dx,
+            (b - a) / self.dy,
+        ]
+    }
+
     #[inline]
     fn v_col_value(&self, v: &[f64], i: isize, j: usize, ghost: Ghost) -> f64 {
         let nx = self.nx as isize;
@@ -307,6 +346,7 @@ impl MacGrid {
         match ghost {
             Ghost::Mirror => 2.0 * wall - vin,
             Ghost::Copy => vin,
+            Ghost::Odd => -vin,
         }
     }
 

@@ -16,11 +16,18 @@ pub struct Particles {
     pub y: Vec<f64>,
     pub u: Vec<f64>,
     pub v: Vec<f64>,
+    /// Affine velocity of each particle (`transfer: apic`): `[du/dx, du/dy, dv/dx, dv/dy]`, 1/T.
+    /// Zero (and unused) with the plain FLIP/PIC transfer. Absent in older checkpoints: use
+    /// [`Particles::ensure_affine`] after loading.
+    #[serde(default)]
+    pub c: Vec<[f64; 4]>,
     /// Cell-list offsets (len = cells + 1), valid after `sort_by_cell`.
     #[serde(skip)]
     pub cell_start: Vec<usize>,
     #[serde(skip)]
     scratch: Vec<f64>,
+    #[serde(skip)]
+    scratch_c: Vec<[f64; 4]>,
     #[serde(skip)]
     cell_of: Vec<usize>,
     #[serde(skip)]
@@ -60,6 +67,13 @@ impl Particles {
         self.y.push(y);
         self.u.push(u);
         self.v.push(v);
+        self.c.push([0.0; 4]);
+    }
+
+    /// Give every particle an affine part (zero) when the array is missing or short (older
+    /// checkpoints).
+    pub fn ensure_affine(&mut self) {
+        self.c.resize(self.x.len(), [0.0; 4]);
     }
 
     /// Seed a k x k lattice in every fluid cell (inside `region` when given), each point
@@ -127,6 +141,10 @@ impl Particles {
             self.scratch.extend(self.perm.iter().map(|&p| arr[p]));
             std::mem::swap(arr, &mut self.scratch);
         }
+        self.ensure_affine();
+        self.scratch_c.clear();
+        self.scratch_c.extend(self.perm.iter().map(|&p| self.c[p]));
+        std::mem::swap(&mut self.c, &mut self.scratch_c);
     }
 
     /// Particle index range of cell `c` (after `sort_by_cell`).
@@ -137,6 +155,7 @@ impl Particles {
 
     /// Keep only the particles for which `keep` is true (order preserved; cell list invalidated).
     pub fn retain(&mut self, keep: &[bool]) {
+        self.ensure_affine();
         let mut w = 0;
         for (r, &k) in keep.iter().enumerate().take(self.len()) {
             if k {
@@ -144,6 +163,7 @@ impl Particles {
                 self.y[w] = self.y[r];
                 self.u[w] = self.u[r];
                 self.v[w] = self.v[r];
+                self.c[w] = self.c[r];
                 w += 1;
             }
         }
@@ -151,5 +171,6 @@ impl Particles {
         self.y.truncate(w);
         self.u.truncate(w);
         self.v.truncate(w);
+        self.c.truncate(w);
     }
 }

@@ -235,6 +235,42 @@ impl PressureSolver {
     }
 }
 
+/// Add `scale * grad p` to the faces between two fluid cells (the faces and differences the
+/// projection corrects; wall-normal faces and faces next to solids are left alone). With
+/// `scale = -dt / rho` this is the projection's correction for pressure `p`.
+pub fn add_gradient(grid: &MacGrid, p: &[f64], scale: f64, u: &mut [f64], v: &mut [f64]) {
+    let nx = grid.nx;
+    let fluid = |c: usize| !grid.solid[c] && p[c].is_finite();
+    let px = grid.periodic_x();
+    for j in 0..grid.ny {
+        for i in 0..grid.nux {
+            if grid.u_face_on_wall(i) {
+                continue;
+            }
+            let il = if i == 0 { nx - 1 } else { i - 1 };
+            let ir = if px { i % nx } else { i };
+            let (a, b) = (j * nx + il, j * nx + ir);
+            if fluid(a) && fluid(b) {
+                u[j * grid.nux + i] += scale * (p[b] - p[a]) / grid.dx;
+            }
+        }
+    }
+    let py = grid.periodic_y();
+    for j in 0..grid.nvy {
+        if grid.v_face_on_wall(j) {
+            continue;
+        }
+        let jd = if j == 0 { grid.ny - 1 } else { j - 1 };
+        let ju = if py { j % grid.ny } else { j };
+        for i in 0..nx {
+            let (a, b) = (jd * nx + i, ju * nx + i);
+            if fluid(a) && fluid(b) {
+                v[j * nx + i] += scale * (p[b] - p[a]) / grid.dy;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +298,7 @@ mod tests {
             }
         }
         let mut p = vec![0.0; grid.n_cells()];
+        let (u0, v0) = (u.clone(), v.clone());
         let info = ps.project(&grid, &mut u, &mut v, &mut p, 0.01, 1.0);
         let umax = u.iter().chain(v.iter()).fold(0.0f64, |m, x| m.max(x.abs()));
         // relative divergence: |div u| h / |u|max
@@ -270,6 +307,18 @@ mod tests {
         assert!(info.div_before * grid.h() / umax > 0.1);
         let mean: f64 = p.iter().sum::<f64>() / p.len() as f64;
         assert!(mean.abs() < 1e-9 * p.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+        // the correction the projection applied is -dt/rho grad p (add_gradient)
+        let (mut u2, mut v2) = (u0.clone(), v0.clone());
+        add_gradient(&grid, &p, -0.01, &mut u2, &mut v2);
+        let diff = u2
+            .iter()
+            .zip(&u)
+            .chain(v2.iter().zip(&v))
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            diff <= 1e-12 * umax.max(1.0),
+            "add_gradient differs by {diff}"
+        );
     }
 
     #[test]

@@ -361,6 +361,45 @@ pub enum G2pScheme {
     MacLinear,
 }
 
+/// Velocity transfer between particles and grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TransferScheme {
+    /// Particles carry a velocity only: P2G of u_p, G2P with the FLIP/PIC blend (default).
+    #[default]
+    Flip,
+    /// Affine particle-in-cell: particles also carry the velocity gradient C_p of the grid field
+    /// at their position; P2G transfers the affine field u_p + C_p (x_f - x_p), so an affine
+    /// velocity field survives P2G -> G2P exactly (needs `p2g: kernel`, `g2p: bilinear`).
+    /// The FLIP/PIC blend still applies to u_p (flip = 0 is pure APIC).
+    Apic,
+}
+
+/// When in a step the particles receive the pressure impulse `dp = -dt grad p / rho`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureSplit {
+    /// All of it at G2P, before they move: the particles carry and move with the end-of-step
+    /// velocity (default; the scheme as first built). First order in time, and dissipative:
+    /// the next projection removes an O(dt) gradient part of the advected field, an energy
+    /// loss of dt^2 |grad p|^2 per step, a numerical viscosity ~ dt |u|^2 (measured on a
+    /// Taylor-Green vortex at 64^2, CFL 1: +11 % of nu at nu = 0.0025; the main error of the
+    /// cavity at Re 400-1000). Its damping also hides particle noise: keep it with a nearly
+    /// pure FLIP blend (the Couette case, flip 0.995).
+    #[default]
+    End,
+    /// The particles carry and move with the mid-step velocity `u + dp / 2` (`dp` here the
+    /// impulse of pressure and body force, `dt (f - grad p / rho)`; odd beyond walls, so the
+    /// mid-step velocity keeps the no-slip value). At the next step the carried half is taken
+    /// off the transferred field and the whole old pressure impulse put on before the viscous
+    /// step, so the projection only finds the pressure increment (incremental pressure
+    /// correction: the viscous/pressure splitting no longer shifts the steady state with dt,
+    /// and a box under gravity comes to rest). Second order in time; the projection no longer dissipates (Taylor-Green
+    /// at 64^2, CFL 1: nu_eff = 0.99 nu with `transfer: apic`). The pressure written out is the
+    /// physical one. Used by the cavity cases, with `transfer: apic` and `flip: 0`.
+    Midpoint,
+}
+
 /// Shape-parameter policy for the RBF schemes (eps in cell-local units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
@@ -391,6 +430,10 @@ pub struct Schemes {
     pub flip: f64,
     /// Default: `{"policy": "optimum"}`.
     pub eps: EpsSpec,
+    /// Default: `flip`.
+    pub transfer: TransferScheme,
+    /// Default: `end`.
+    pub pressure_split: PressureSplit,
 }
 
 impl Default for Schemes {
@@ -401,6 +444,8 @@ impl Default for Schemes {
             g2p: G2pScheme::Bilinear,
             flip: 0.95,
             eps: EpsSpec::Optimum,
+            transfer: TransferScheme::Flip,
+            pressure_split: PressureSplit::End,
         }
     }
 }
@@ -760,6 +805,15 @@ impl Scene {
         if !(self.schemes.flip.is_finite() && (0.0..=1.0).contains(&self.schemes.flip)) {
             e.push(err("/schemes/flip", "must be in [0, 1]", self.schemes.flip));
         }
+        if self.schemes.transfer == TransferScheme::Apic
+            && (self.schemes.p2g != P2gScheme::Kernel || self.schemes.g2p != G2pScheme::Bilinear)
+        {
+            e.push(err(
+                "/schemes/transfer",
+                "apic needs p2g: kernel and g2p: bilinear",
+                "apic",
+            ));
+        }
         if let EpsSpec::Fixed { value } = self.schemes.eps
             && !(value.is_finite() && value.abs() <= EPS_SERIES_RADIUS)
         {
@@ -1004,6 +1058,17 @@ mod tests {
         let a: Value = serde_json::from_str(DEFAULT_SCENE_JSON).unwrap();
         let b = serde_json::to_value(Scene::default()).unwrap();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn apic_needs_the_kernel_and_bilinear_transfers() {
+        let ok = Scene::from_json(r#"{"schemes": {"transfer": "apic", "flip": 0.0}}"#).unwrap();
+        assert!(ok.validate().is_empty());
+        let e =
+            Scene::from_json(r#"{"schemes": {"transfer": "apic", "g2p": "rbf_mq"}}"#).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].pointer, "/schemes/transfer");
+        assert!(Scene::from_json(r#"{"schemes": {"pressure_split": "halfway"}}"#).is_err());
     }
 
     #[test]

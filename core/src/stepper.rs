@@ -1,21 +1,25 @@
 //! One MLEMP step (DESIGN section 2), phases in order:
 //!
 //! 1. viscous step on the particles (`mps` only);
-//! 2. P2G: particle velocities -> MAC faces (`kernel`);
-//! 3. viscous step on the grid (`grid`, default) and the body force;
+//! 2. P2G: particle velocities -> MAC faces (`kernel`; with transfer `apic` each particle sends
+//!    its affine field `u_p + C_p (x_f - x_p)`);
+//! 3. viscous step on the grid (`grid_implicit`, default) and the body force;
 //! 4. pressure projection (factorised once);
-//! 5. G2P with the FLIP/PIC blend `u_p = flip (u_p + I(du)) + (1 - flip) I(u_g)`;
+//! 5. G2P with the FLIP/PIC blend `u_p = flip (u_p + I(du)) + (1 - flip) I(u_g)` (`apic`: also
+//!    `C_p = grad I(u_g)`); with the `midpoint` pressure split the particles also get half of
+//!    this step's impulse of pressure and body force, so they carry and move with the mid-step
+//!    velocity, and phase 3 starts from the old pressure impulse (see [`PressureSplit`]);
 //! 6. advection `x += dt u_p` with the wall-hit rule (clamp, drop the wall-normal velocity);
 //! 7. particle management: at most 2 k^2 per cell (extras removed), empty cells reseeded with
-//!    the grid velocity; then the cell list is rebuilt.
+//!    the particle field of the grid; then the cell list is rebuilt.
 //!
 //! Workspaces are allocated once (in [`Workspace::new`]) and reused.
 
 use crate::diagnostics::{Diagnostics, Reason};
-use crate::grid::MacGrid;
-use crate::scene::{P2gScheme, ViscousScheme};
+use crate::grid::{Ghost, MacGrid};
+use crate::scene::{P2gScheme, PressureSplit, TransferScheme, ViscousScheme};
 use crate::simulation::{Simulation, StepError};
-use crate::transfer::g2p_bilinear::{self, FacePair};
+use crate::transfer::g2p_bilinear::FacePair;
 use crate::transfer::{g2p_interp, p2g_kernel, p2g_rbf};
 use crate::viscous;
 use rayon::prelude::*;
@@ -33,6 +37,12 @@ pub struct Workspace {
     /// Increment u_new - u_p2g.
     du: Vec<f64>,
     dv: Vec<f64>,
+    /// Pressure split `midpoint`: the viscous step's input (the transferred field completed to
+    /// the old pressure impulse), then the half impulse -dt grad p / (2 rho) the particles carry.
+    u_pre: Vec<f64>,
+    v_pre: Vec<f64>,
+    /// The previous step's pressure.
+    p_old: Vec<f64>,
     keep: Vec<bool>,
     /// MPS kernel constants (viscous scheme `mps`) and particle scratch.
     mps: viscous::mps::MpsConstants,
@@ -52,6 +62,9 @@ impl Workspace {
             v_new: vec![0.0; grid.n_v()],
             du: vec![0.0; grid.n_u()],
             dv: vec![0.0; grid.n_v()],
+            u_pre: vec![0.0; grid.n_u()],
+            v_pre: vec![0.0; grid.n_v()],
+            p_old: vec![0.0; grid.n_cells()],
             keep: Vec::new(),
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
@@ -180,6 +193,7 @@ impl Simulation {
                     &mut self.ws.u_p2g,
                     &mut self.ws.v_p2g,
                     &mut self.ws.p2g,
+                    schemes.transfer == TransferScheme::Apic,
                 );
             }
             P2gScheme::RbfMq => {
@@ -196,11 +210,43 @@ impl Simulation {
 
         // 3. viscous on the grid + body force
         let t0 = Instant::now();
+        let midpoint = schemes.pressure_split == PressureSplit::Midpoint;
+        if midpoint {
+            // Incremental pressure correction. The particles carry half of the previous step's
+            // impulse of pressure and body force, dt_old (f - grad p_old / rho) / 2: take it off
+            // and start from the whole old pressure impulse of this step, -dt grad p_old / rho;
+            // the projection then only finds the increment (zero at steady state, so the
+            // steady state does not depend on dt).
+            self.ws.u_pre.copy_from_slice(&self.ws.u_p2g);
+            self.ws.v_pre.copy_from_slice(&self.ws.v_p2g);
+            self.ws.p_old.copy_from_slice(&self.p);
+            let dt_old = self.clock.last_dt;
+            if dt_old > 0.0 {
+                crate::pressure::add_gradient(
+                    &self.grid,
+                    &self.p,
+                    (0.5 * dt_old - dt) / rho,
+                    &mut self.ws.u_pre,
+                    &mut self.ws.v_pre,
+                );
+                add_interior(
+                    &self.grid,
+                    [-0.5 * dt_old * force[0], -0.5 * dt_old * force[1]],
+                    &mut self.ws.u_pre,
+                    &mut self.ws.v_pre,
+                );
+            }
+        }
+        let (w_u, w_v) = if midpoint {
+            (&self.ws.u_pre, &self.ws.v_pre)
+        } else {
+            (&self.ws.u_p2g, &self.ws.v_p2g)
+        };
         match schemes.viscous {
             ViscousScheme::Grid => viscous::grid::step(
                 &self.grid,
-                &self.ws.u_p2g,
-                &self.ws.v_p2g,
+                w_u,
+                w_v,
                 &mut self.ws.u_new,
                 &mut self.ws.v_new,
                 nu,
@@ -213,8 +259,8 @@ impl Simulation {
                     .implicit
                     .get_or_insert_with(|| viscous::implicit::ImplicitViscous::new(&self.grid));
                 iv.step(
-                    &self.ws.u_p2g,
-                    &self.ws.v_p2g,
+                    w_u,
+                    w_v,
                     &mut self.ws.u_new,
                     &mut self.ws.v_new,
                     nu,
@@ -228,8 +274,8 @@ impl Simulation {
                 })?;
             }
             ViscousScheme::Mps => {
-                self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
-                self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
+                self.ws.u_new.copy_from_slice(w_u);
+                self.ws.v_new.copy_from_slice(w_v);
             }
         }
         ms_viscous += ms(t0);
@@ -264,6 +310,9 @@ impl Simulation {
         {
             *d = n - o;
         }
+        if midpoint {
+            self.split_impulse(dt, rho, force);
+        }
         let g2p_info = g2p_interp::g2p(
             &self.grid,
             &mut self.parts,
@@ -278,7 +327,11 @@ impl Simulation {
             schemes.flip,
             schemes.g2p,
             schemes.eps,
+            schemes.transfer == TransferScheme::Apic,
         );
+        if midpoint {
+            self.add_carried_impulse();
+        }
         // eps fallback fraction over the stencils that apply an eps/ring rule (G2P and P2G)
         let (st, fb) = p2g_info.unwrap_or((0, 0));
         let eps_fallback_fraction = (g2p_info.stencils + st > 0)
@@ -401,8 +454,61 @@ impl Simulation {
         })
     }
 
-    /// x += dt u_p; a particle that would cross a wall is clamped just inside and loses its
-    /// wall-normal velocity; periodic sides wrap.
+    /// Pressure split `midpoint`, after the projection (`p_old` holds the previous step's
+    /// pressure, `self.p` the increment the projection found): the pressure becomes
+    /// `p_old + increment` (the step started from the old impulse), and `u_pre` the half
+    /// impulse the particles will carry, `dt (f - grad p / rho) / 2` (with the body force, so
+    /// that a pressure balancing it, e.g. hydrostatic, moves nothing).
+    fn split_impulse(&mut self, dt: f64, rho: f64, force: [f64; 2]) {
+        let ws = &mut self.ws;
+        if self.clock.last_dt > 0.0 {
+            for (p, o) in self.p.iter_mut().zip(&ws.p_old) {
+                *p += o;
+            }
+        }
+        ws.u_pre.iter_mut().for_each(|q| *q = 0.0);
+        ws.v_pre.iter_mut().for_each(|q| *q = 0.0);
+        crate::pressure::add_gradient(
+            &self.grid,
+            &self.p,
+            -0.5 * dt / rho,
+            &mut ws.u_pre,
+            &mut ws.v_pre,
+        );
+        add_interior(
+            &self.grid,
+            [0.5 * dt * force[0], 0.5 * dt * force[1]],
+            &mut ws.u_pre,
+            &mut ws.v_pre,
+        );
+    }
+
+    /// Pressure split `midpoint`, after G2P: every particle also gets the half impulse in
+    /// `u_pre`, so that it moves with (and carries) the mid-step velocity. Beyond a wall the
+    /// half impulse is odd (zero at the wall: the mid-step velocity keeps the no-slip value;
+    /// the same parity P2G's mirror images give it). The G2P update `du = u_new - u_p2g` has
+    /// already taken off the half carried before.
+    fn add_carried_impulse(&mut self) {
+        let g = &self.grid;
+        let (eu, ev) = (&self.ws.u_pre, &self.ws.v_pre);
+        let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
+        (
+            x.par_iter(),
+            y.par_iter(),
+            u.par_iter_mut(),
+            v.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(1024)
+            .for_each(|(&x, &y, u, v)| {
+                *u += g.sample_u(eu, x, y, Ghost::Odd);
+                *v += g.sample_v(ev, x, y, Ghost::Odd);
+            });
+    }
+
+    /// x += dt u_p (with the `midpoint` pressure split u_p is the mid-step velocity); a particle
+    /// that would cross a wall is clamped just inside and loses its wall-normal velocity;
+    /// periodic sides wrap.
     fn advect(&mut self, dt: f64) {
         let g = &self.grid;
         let (w, h) = (g.width, g.height);
@@ -470,20 +576,29 @@ impl Simulation {
         if removed {
             self.parts.retain(&self.ws.keep);
         }
+        let apic = self.scene.schemes.transfer == TransferScheme::Apic;
+        let midpoint = self.scene.schemes.pressure_split == PressureSplit::Midpoint;
+        // reseeded particles take the grid velocity (its gradient as the affine part under
+        // apic) and, under the midpoint split, the carried half impulse
         for &c in &empty {
             let (i, j) = (c % g.nx, c / g.nx);
             let x = (i as f64 + 0.5) * g.dx;
             let y = (j as f64 + 0.5) * g.dy;
-            let vel = g2p_bilinear::velocity_at(
-                g,
-                FacePair {
-                    u: &self.u,
-                    v: &self.v,
-                },
-                x,
-                y,
-            );
-            self.parts.push(x, y, vel[0], vel[1]);
+            let gu = g.eval_u_grad(&g.u_stencil(x, y), &self.u, Ghost::Mirror);
+            let gv = g.eval_v_grad(&g.v_stencil(x, y), &self.v, Ghost::Mirror);
+            let carried = if midpoint {
+                [
+                    g.sample_u(&self.ws.u_pre, x, y, Ghost::Odd),
+                    g.sample_v(&self.ws.v_pre, x, y, Ghost::Odd),
+                ]
+            } else {
+                [0.0, 0.0]
+            };
+            self.parts
+                .push(x, y, gu[0] + carried[0], gv[0] + carried[1]);
+            if apic && let Some(c) = self.parts.c.last_mut() {
+                *c = [gu[1], gu[2], gv[1], gv[2]];
+            }
         }
         if removed || !empty.is_empty() {
             self.parts.sort_by_cell(g);
@@ -517,6 +632,24 @@ impl Simulation {
         if t >= end - 1e-9 * a.window {
             close_window(a, end);
             a.index += 1;
+        }
+    }
+}
+
+/// Add the constant `a` to every face that is not on a wall (the faces a body force acts on).
+fn add_interior(grid: &MacGrid, a: [f64; 2], u: &mut [f64], v: &mut [f64]) {
+    if a[0] != 0.0 {
+        for (k, x) in u.iter_mut().enumerate() {
+            if !grid.u_face_on_wall(k % grid.nux) {
+                *x += a[0];
+            }
+        }
+    }
+    if a[1] != 0.0 {
+        for (k, x) in v.iter_mut().enumerate() {
+            if !grid.v_face_on_wall(k / grid.nx) {
+                *x += a[1];
+            }
         }
     }
 }

@@ -189,3 +189,124 @@ fn every_shipped_case_validates_and_runs_ten_steps() {
     }
     assert!(n >= 8, "found only {n} cases");
 }
+
+/// Taylor-Green vortex u = A sin(kx) cos(ky), v = -A cos(kx) sin(ky), k = 2 pi, in a periodic
+/// unit box (no walls), set on the grid and on the particles (with the exact gradient as the
+/// affine part); returns nu_eff / nu from the kinetic-energy decay KE ~ exp(-4 nu k^2 t).
+fn taylor_green_nu_ratio(n: usize, overrides: &[&str]) -> f64 {
+    use std::f64::consts::PI;
+    let nu = 0.0025;
+    let amp = 0.5;
+    let mut value = serde_json::json!({
+        "fluid": {"density": 1.0, "viscosity": nu},
+        "boundaries": {"top": {"type": "periodic"}, "bottom": {"type": "periodic"},
+                       "left": {"type": "periodic"}, "right": {"type": "periodic"}},
+        "grid": {"nx": n, "ny": n},
+        "time": {"cfl": 1.0},
+        "stop": {"t_end": 1.0}
+    });
+    for o in overrides {
+        apply_override(&mut value, o).unwrap();
+    }
+    let scene = Scene::from_value(&value).unwrap();
+    let sim = Simulation::new(&scene).unwrap();
+    let k = 2.0 * PI;
+    let fu = |x: f64, y: f64| amp * (k * x).sin() * (k * y).cos();
+    let fv = |x: f64, y: f64| -amp * (k * x).cos() * (k * y).sin();
+    let g = sim.grid().clone();
+    let mut cp = sim.checkpoint();
+    for j in 0..g.ny {
+        for i in 0..g.nux {
+            cp.u[j * g.nux + i] = fu(i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
+        }
+    }
+    for j in 0..g.nvy {
+        for i in 0..g.nx {
+            cp.v[j * g.nx + i] = fv((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
+        }
+    }
+    let p = &mut cp.particles;
+    p.ensure_affine();
+    for q in 0..p.x.len() {
+        let (x, y) = (p.x[q], p.y[q]);
+        let ((sx, cx), (sy, cy)) = ((k * x).sin_cos(), (k * y).sin_cos());
+        p.u[q] = fu(x, y);
+        p.v[q] = fv(x, y);
+        p.c[q] = [
+            amp * k * cx * cy,
+            -amp * k * sx * sy,
+            amp * k * sx * sy,
+            -amp * k * cx * cy,
+        ];
+    }
+    let mut sim = Simulation::restore(&cp).unwrap();
+    let mut rec = Vec::new();
+    while sim.clock().time < 1.0 - 1e-12 {
+        let d = sim.advance().unwrap();
+        rec.push((d.t, d.kinetic_energy.ln()));
+    }
+    // least-squares slope of ln KE over t in [0.25, 1]
+    let pts: Vec<(f64, f64)> = rec.into_iter().filter(|(t, _)| *t >= 0.25).collect();
+    let m = pts.len() as f64;
+    let mt = pts.iter().map(|p| p.0).sum::<f64>() / m;
+    let me = pts.iter().map(|p| p.1).sum::<f64>() / m;
+    let num: f64 = pts.iter().map(|(t, e)| (t - mt) * (e - me)).sum();
+    let den: f64 = pts.iter().map(|(t, _)| (t - mt) * (t - mt)).sum();
+    -(num / den) / (4.0 * k * k) / nu
+}
+
+#[test]
+fn midpoint_pressure_split_removes_the_projection_dissipation() {
+    // measured at 32^2, CFL 1: apic + end 1.27, apic + midpoint 0.99
+    let apic = ["schemes.transfer=apic", "schemes.flip=0"];
+    let end = taylor_green_nu_ratio(32, &[apic[0], apic[1], "schemes.pressure_split=end"]);
+    let mid = taylor_green_nu_ratio(32, &[apic[0], apic[1], "schemes.pressure_split=midpoint"]);
+    println!("Taylor-Green nu_eff / nu: end {end:.3}, midpoint {mid:.3}");
+    assert!(end > 1.15, "end {end}");
+    assert!((mid - 1.0).abs() < 0.03, "midpoint {mid}");
+}
+
+#[test]
+fn midpoint_pressure_split_lets_a_box_come_to_rest_under_gravity() {
+    // A closed box at rest under gravity. `end` puts the force through the viscous step first,
+    // whose no-slip ghosts bend it near the side walls, and the projection leaves a spurious
+    // current every step (a dt-dependent steady state). `midpoint` starts each step from the
+    // old pressure impulse (incremental correction): only the first step (no old pressure yet)
+    // makes a current, which then decays viscously, and the pressure written out is the
+    // hydrostatic one, p = rho g (0.5 - y).
+    let mut s = Scene::default();
+    s.grid.nx = 8;
+    s.grid.ny = 8;
+    s.body_force = [0.0, -2.0];
+    s.time.dt = Some(0.01);
+    s.stop.t_end = 10.0;
+    let umax = |sim: &Simulation| {
+        let cp = sim.checkpoint();
+        cp.u.iter().chain(&cp.v).fold(0.0f64, |m, x| m.max(x.abs()))
+    };
+    for split in ["end", "midpoint"] {
+        let mut v = serde_json::to_value(&s).unwrap();
+        apply_override(&mut v, &format!("schemes.pressure_split={split}")).unwrap();
+        apply_override(&mut v, "schemes.transfer=apic").unwrap();
+        let mut sim = Simulation::new(&Scene::from_value(&v).unwrap()).unwrap();
+        sim.step().unwrap();
+        let first = umax(&sim);
+        for _ in 0..299 {
+            sim.step().unwrap();
+        }
+        let last = umax(&sim);
+        println!("{split}: |u| after 1 step {first:.3e}, after 300 {last:.3e}");
+        if split == "end" {
+            assert!(last > 0.5 * first, "end: {first} -> {last}");
+            continue;
+        }
+        assert!(last < 0.1 * first, "midpoint: {first} -> {last}");
+        let p = sim.checkpoint().p;
+        for j in 0..8 {
+            let y = (j as f64 + 0.5) / 8.0;
+            let want = 2.0 * (0.5 - y);
+            let got = p[j * 8 + 3];
+            assert!((got - want).abs() < 1e-3, "p({y}) = {got}, want {want}");
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Stability at the extremes: every run either succeeds with finite fields or stops as
 //! `diverged` with a named cause, never returns non-finite fields as a success.
 
-use mlemp_core::scene::{Boundary, ViscousScheme};
+use mlemp_core::scene::{Boundary, PressureSplit, TransferScheme, ViscousScheme};
 use mlemp_core::{Reason, Scene, Simulation, Status};
 
 fn cavity(n: usize, t_end: f64) -> Scene {
@@ -54,6 +54,22 @@ fn cfl_sweep_runs_or_fails_with_a_cause() {
             s.time.cfl = cfl;
             let (st, _, n, _) = check(&s);
             println!("{scheme:?} cfl {cfl}: {st:?}, {n} particles");
+        }
+    }
+}
+
+#[test]
+fn cfl_sweep_with_apic_and_the_midpoint_split_runs_or_fails_with_a_cause() {
+    // the cavity cases' schemes
+    for flip in [0.0, 0.95] {
+        for cfl in [0.1, 0.5, 1.0, 2.0, 3.0] {
+            let mut s = cavity(16, 2.0);
+            s.schemes.transfer = TransferScheme::Apic;
+            s.schemes.pressure_split = PressureSplit::Midpoint;
+            s.schemes.flip = flip;
+            s.time.cfl = cfl;
+            let (st, _, n, _) = check(&s);
+            println!("apic flip {flip} midpoint cfl {cfl}: {st:?}, {n} particles");
         }
     }
 }

@@ -29,27 +29,43 @@ pub fn velocity_at(grid: &MacGrid, f: FacePair<'_>, x: f64, y: f64) -> [f64; 2] 
 
 /// Update the particle velocities from the corrected grid field `new` and the increment `delta`
 /// (= new - field before the viscous/pressure update), blend factor `flip` in [0, 1].
+/// With `affine` (transfer `apic`) the particle's affine part `C_p` is set to the gradient of
+/// the bilinear interpolant of `new` at the particle (no-slip ghosts).
 pub fn g2p(
     grid: &MacGrid,
     parts: &mut Particles,
     new: FacePair<'_>,
     delta: FacePair<'_>,
     flip: f64,
+    affine: bool,
 ) {
     let pic = 1.0 - flip;
-    let Particles { x, y, u, v, .. } = parts;
+    parts.ensure_affine();
+    let Particles { x, y, u, v, c, .. } = parts;
     (
         x.par_iter(),
         y.par_iter(),
         u.par_iter_mut(),
         v.par_iter_mut(),
+        c.par_iter_mut(),
     )
         .into_par_iter()
         .with_min_len(1024)
-        .for_each(|(&x, &y, u, v)| {
+        .for_each(|(&x, &y, u, v, c)| {
             let (su, sv) = (grid.u_stencil(x, y), grid.v_stencil(x, y));
-            let mut nu = pic * grid.eval_u(&su, new.u, Ghost::Mirror);
-            let mut nv = pic * grid.eval_v(&sv, new.v, Ghost::Mirror);
+            let (gu, gv) = if affine {
+                let gu = grid.eval_u_grad(&su, new.u, Ghost::Mirror);
+                let gv = grid.eval_v_grad(&sv, new.v, Ghost::Mirror);
+                *c = [gu[1], gu[2], gv[1], gv[2]];
+                (gu[0], gv[0])
+            } else {
+                (
+                    grid.eval_u(&su, new.u, Ghost::Mirror),
+                    grid.eval_v(&sv, new.v, Ghost::Mirror),
+                )
+            };
+            let mut nu = pic * gu;
+            let mut nv = pic * gv;
             if flip > 0.0 {
                 nu += flip * (*u + grid.eval_u(&su, delta.u, Ghost::Copy));
                 nv += flip * (*v + grid.eval_v(&sv, delta.v, Ghost::Copy));

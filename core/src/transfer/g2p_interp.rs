@@ -275,6 +275,13 @@ impl<'a> Comp<'a> {
                         c: 2.0 * uw,
                     },
                     Ghost::Copy => Res::real(m),
+                    Ghost::Odd => Res {
+                        k0: m,
+                        w0: -1.0,
+                        k1: m,
+                        w1: 0.0,
+                        c: 0.0,
+                    },
                 }
             }
         }
@@ -772,7 +779,9 @@ impl<'a> Ctx<'a> {
 
 /// Update the particle velocities from the corrected grid field `new` and the increment
 /// `delta` (= new - field before the viscous/pressure update) with scheme `scheme`, blend
-/// `flip` in [0, 1] (module docs). Returns the stencil/fallback counts.
+/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`, bilinear only) also sets the
+/// particles' affine parts. Returns the stencil/fallback counts.
+#[allow(clippy::too_many_arguments)]
 pub fn g2p(
     grid: &MacGrid,
     parts: &mut Particles,
@@ -781,9 +790,10 @@ pub fn g2p(
     flip: f64,
     scheme: G2pScheme,
     eps: EpsSpec,
+    affine: bool,
 ) -> G2pInfo {
     if scheme == G2pScheme::Bilinear {
-        g2p_bilinear::g2p(grid, parts, new, delta, flip);
+        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine);
         return G2pInfo::default();
     }
     let ctx = Ctx::new(grid, new, delta, scheme, eps);
@@ -965,9 +975,9 @@ pub(crate) mod tests {
         for &s in schemes {
             for eps in specs(s) {
                 let mut p = parts.clone();
-                g2p(g, &mut p, new, delta, 0.0, s, eps);
+                g2p(g, &mut p, new, delta, 0.0, s, eps, false);
                 let mut q = parts.clone();
-                g2p(g, &mut q, new, delta, 1.0, s, eps);
+                g2p(g, &mut q, new, delta, 1.0, s, eps, false);
                 for k in 0..p.len() {
                     let e = fu(p.x[k], p.y[k]);
                     let (x, y) = (p.x[k], p.y[k]);
@@ -1050,7 +1060,7 @@ pub(crate) mod tests {
             let parts = cloud(2000, [0.0, 0.0, g.width, g.height], 13);
             for flip in [0.0, 0.95, 1.0] {
                 let mut a = parts.clone();
-                g2p_bilinear::g2p(&g, &mut a, new, delta, flip);
+                g2p_bilinear::g2p(&g, &mut a, new, delta, flip, false);
                 let mut b = parts.clone();
                 let info = g2p(
                     &g,
@@ -1060,6 +1070,7 @@ pub(crate) mod tests {
                     flip,
                     G2pScheme::RbfMq,
                     EpsSpec::Fixed { value: 0.0 },
+                    false,
                 );
                 assert_eq!(
                     info,
@@ -1077,6 +1088,7 @@ pub(crate) mod tests {
                     flip,
                     G2pScheme::Bilinear,
                     EpsSpec::Optimum,
+                    false,
                 );
                 assert_eq!(none.fallback_fraction(), None);
                 let mut m: f64 = 0.0;
@@ -1096,6 +1108,7 @@ pub(crate) mod tests {
                 0.5,
                 G2pScheme::RbfMq,
                 EpsSpec::Exact,
+                false,
             );
             assert_eq!(info.fallback_fraction(), Some(1.0));
         }
@@ -1117,6 +1130,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::RbfMq,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(
             info,
@@ -1133,6 +1147,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::RbfBubble,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(
             info,
@@ -1150,6 +1165,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::Divfree,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(info.stencils, n);
         assert!(p.u.iter().chain(&p.v).all(|x| x.is_finite()));
@@ -1293,7 +1309,16 @@ pub(crate) mod tests {
             let mut p = parts.clone();
             for _ in 0..31 {
                 let t0 = Instant::now();
-                std::hint::black_box(g2p(&g, &mut p, new, delta, 0.95, s, EpsSpec::Optimum));
+                std::hint::black_box(g2p(
+                    &g,
+                    &mut p,
+                    new,
+                    delta,
+                    0.95,
+                    s,
+                    EpsSpec::Optimum,
+                    false,
+                ));
                 t.push(t0.elapsed().as_secs_f64());
             }
             t.sort_by(f64::total_cmp);

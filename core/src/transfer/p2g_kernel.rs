@@ -27,6 +27,8 @@ pub struct P2gWorkspace {
 
 /// Scatter `val` with bilinear weights onto a face grid with `na` nodes along its own axis
 /// (index `a`, periodic `pa`) and `nb` nodes across it (`b`, ghosts skipped or wrapped).
+/// `g = [ga, gb]` is the affine part in index units: the value sent to node (a, b) is
+/// `val + ga (a - fa) + gb (b - fb)` (zero for the plain transfer).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn splat(
@@ -35,6 +37,7 @@ fn splat(
     fa: f64,
     fb: f64,
     val: f64,
+    g: [f64; 2],
     na: usize,
     pa: bool,
     nb: usize,
@@ -64,7 +67,7 @@ fn splat(
             let w = wa * wb;
             if w > 0.0 {
                 let k = idx(a as usize, b as usize);
-                sum[k] += w * val;
+                sum[k] += w * (val + g[0] * (da as f64 - ta) + g[1] * (db as f64 - tb));
                 wsum[k] += w;
             }
         }
@@ -73,12 +76,15 @@ fn splat(
 
 /// Transfer the particle velocities to the faces. `u`, `v` hold the previous grid field on entry
 /// (kept on empty faces) and the transferred field on exit. Returns the number of empty faces.
+/// With `affine` (transfer `apic`) each particle sends its affine field `u_p + C_p (x_f - x_p)`
+/// (mirror images: the mirrored affine field, the along-wall gradient changes sign).
 pub fn p2g(
     grid: &MacGrid,
     parts: &Particles,
     u: &mut [f64],
     v: &mut [f64],
     ws: &mut P2gWorkspace,
+    affine: bool,
 ) -> usize {
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny, nux, nvy) = (grid.nx, grid.ny, grid.nux, grid.nvy);
@@ -132,8 +138,17 @@ pub fn p2g(
         let range = parts.cell_start[r0 * nx]..parts.cell_start[r1 * nx];
         for p in range {
             let (x, y, pu, pv) = (parts.x[p], parts.y[p], parts.u[p], parts.v[p]);
-            splat(su, wu, x / dx, y / dy - 0.5, pu, nux, px, ny, py, uidx);
-            splat(sv, wv, y / dy, x / dx - 0.5, pv, nvy, py, nx, px, vidx);
+            // affine parts in index units: u grid (a = x, b = y), v grid (a = y, b = x)
+            let (gu, gv) = if affine {
+                let c = parts.c[p];
+                ([c[0] * dx, c[1] * dy], [c[3] * dy, c[2] * dx])
+            } else {
+                ([0.0; 2], [0.0; 2])
+            };
+            // mirror images: along-wall gradient flips sign, normal gradient kept
+            let (gu_m, gv_m) = ([-gu[0], gu[1]], [-gv[0], gv[1]]);
+            splat(su, wu, x / dx, y / dy - 0.5, pu, gu, nux, px, ny, py, uidx);
+            splat(sv, wv, y / dy, x / dx - 0.5, pv, gv, nvy, py, nx, px, vidx);
             // no-slip mirror images within half a cell of a wall
             if bottom_wall && y < 0.5 * dy {
                 splat(
@@ -142,6 +157,7 @@ pub fn p2g(
                     x / dx,
                     -y / dy - 0.5,
                     2.0 * ub - pu,
+                    gu_m,
                     nux,
                     px,
                     ny,
@@ -156,6 +172,7 @@ pub fn p2g(
                     x / dx,
                     (2.0 * grid.height - y) / dy - 0.5,
                     2.0 * ut - pu,
+                    gu_m,
                     nux,
                     px,
                     ny,
@@ -170,6 +187,7 @@ pub fn p2g(
                     y / dy,
                     -x / dx - 0.5,
                     2.0 * vl - pv,
+                    gv_m,
                     nvy,
                     py,
                     nx,
@@ -184,6 +202,7 @@ pub fn p2g(
                     y / dy,
                     (2.0 * grid.width - x) / dx - 0.5,
                     2.0 * vr - pv,
+                    gv_m,
                     nvy,
                     py,
                     nx,
@@ -221,4 +240,137 @@ pub fn p2g(
     let eu = finish(u, 0, 1, &|k| grid.u_face_on_wall(k % nux));
     let ev = finish(v, 2, 3, &|k| grid.v_face_on_wall(k / nx));
     eu + ev
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Boundary, Scene};
+    use crate::transfer::g2p_bilinear::{self, FacePair};
+    use crate::transfer::g2p_interp::tests::cloud;
+
+    /// Face fields of `fu`, `fv` (wall-normal faces zero).
+    fn faces(
+        g: &MacGrid,
+        fu: impl Fn(f64, f64) -> f64,
+        fv: impl Fn(f64, f64) -> f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let mut u = vec![0.0; g.n_u()];
+        let mut v = vec![0.0; g.n_v()];
+        for j in 0..g.ny {
+            for i in 0..g.nux {
+                if !g.u_face_on_wall(i) {
+                    u[j * g.nux + i] = fu(i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
+                }
+            }
+        }
+        for j in 0..g.nvy {
+            for i in 0..g.nx {
+                if !g.v_face_on_wall(j) {
+                    v[j * g.nx + i] = fv((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
+                }
+            }
+        }
+        (u, v)
+    }
+
+    /// G2P (PIC, flip 0) of (u, v) onto `parts`, then P2G back; returns the transferred fields.
+    fn round_trip(
+        g: &MacGrid,
+        parts: &mut Particles,
+        u: &[f64],
+        v: &[f64],
+        affine: bool,
+    ) -> (Vec<f64>, Vec<f64>) {
+        parts.sort_by_cell(g);
+        let zu = vec![0.0; u.len()];
+        let zv = vec![0.0; v.len()];
+        g2p_bilinear::g2p(
+            g,
+            parts,
+            FacePair { u, v },
+            FacePair { u: &zu, v: &zv },
+            0.0,
+            affine,
+        );
+        let (mut u2, mut v2) = (zu.clone(), zv.clone());
+        p2g(
+            g,
+            parts,
+            &mut u2,
+            &mut v2,
+            &mut P2gWorkspace::default(),
+            affine,
+        );
+        (u2, v2)
+    }
+
+    #[test]
+    fn apic_round_trip_preserves_affine_fields() {
+        // closed box: faces at least 2 cells from every wall see neither ghost rows (G2P) nor
+        // mirror images (P2G), so the affine field must come back to round-off there
+        let mut s = Scene::default();
+        s.grid.nx = 16;
+        s.grid.ny = 12;
+        let g = MacGrid::from_scene(&s).unwrap();
+        let fu = |x: f64, y: f64| 0.3 + 0.7 * x - 0.4 * y;
+        let fv = |x: f64, y: f64| -0.2 + 0.5 * x + 0.9 * y;
+        let (u, v) = faces(&g, fu, fv);
+        let inner = |x: f64, y: f64| {
+            x >= 2.0 * g.dx
+                && x <= g.width - 2.0 * g.dx
+                && y >= 2.0 * g.dy
+                && y <= g.height - 2.0 * g.dy
+        };
+        let err = |u2: &[f64], v2: &[f64]| -> f64 {
+            let mut m: f64 = 0.0;
+            for j in 0..g.ny {
+                for i in 0..g.nux {
+                    let (x, y) = (i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
+                    if inner(x, y) {
+                        m = m.max((u2[j * g.nux + i] - fu(x, y)).abs());
+                    }
+                }
+            }
+            for j in 0..g.nvy {
+                for i in 0..g.nx {
+                    let (x, y) = ((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
+                    if inner(x, y) {
+                        m = m.max((v2[j * g.nx + i] - fv(x, y)).abs());
+                    }
+                }
+            }
+            m
+        };
+        let mut parts = cloud(3000, [0.0, 0.0, g.width, g.height], 21);
+        let (u2, v2) = round_trip(&g, &mut parts, &u, &v, true);
+        assert!(err(&u2, &v2) < 1e-12, "apic: {}", err(&u2, &v2));
+        // the plain (PIC) transfer of the same cloud is not exact: the test can fail
+        let (u3, v3) = round_trip(&g, &mut parts, &u, &v, false);
+        assert!(err(&u3, &v3) > 1e-4, "pic: {}", err(&u3, &v3));
+    }
+
+    #[test]
+    fn apic_round_trip_keeps_couette_exact_up_to_the_walls() {
+        // periodic in x, still bottom wall, lid at U: u = U y / H satisfies the mirror ghosts of
+        // G2P and the mirror images of P2G exactly, so APIC reproduces it on every face
+        let mut s = Scene::default();
+        s.grid.nx = 8;
+        s.grid.ny = 10;
+        s.boundaries.left = Boundary::Periodic;
+        s.boundaries.right = Boundary::Periodic;
+        s.boundaries.top = Boundary::Wall {
+            velocity: [1.5, 0.0],
+        };
+        let g = MacGrid::from_scene(&s).unwrap();
+        let (u, v) = faces(&g, |_, y| 1.5 * y, |_, _| 0.0);
+        let mut parts = cloud(1500, [0.0, 0.0, g.width, g.height], 5);
+        let (u2, v2) = round_trip(&g, &mut parts, &u, &v, true);
+        let m = u2
+            .iter()
+            .zip(&u)
+            .chain(v2.iter().zip(&v))
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(m < 1e-12, "{m}");
+    }
 }

@@ -425,7 +425,7 @@ mod tests {
             t[5]
         };
         let tk = med(&mut || {
-            crate::transfer::p2g_kernel::p2g(&g, &p, &mut u, &mut v, &mut ws);
+            crate::transfer::p2g_kernel::p2g(&g, &p, &mut u, &mut v, &mut ws, false);
         });
         let mut info = (0, 0, 0);
         let tr = med(&mut || info = p2g(&g, &p, &mut u, &mut v));
