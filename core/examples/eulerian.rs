@@ -4,6 +4,8 @@
 //! Usage: `cargo run -p mlemp-core --example eulerian -- CASE.json N ADV CFL T_END`
 //! ADV: `central` (conservative 2nd-order, AB2) | `sl` (semi-Lagrangian, RK2 backtrace,
 //! bilinear with mirror ghosts: the same interpolant as G2P) | `upwind` (1st-order donor cell).
+//! Fixed dt = CFL h (lid speed 1). Prints the Ghia error every tenth of the run and, at the end,
+//! the error at every Ghia point.
 
 use mlemp_core::Scene;
 use mlemp_core::fields::{CentreSampler, cell_centred};
@@ -13,7 +15,7 @@ use mlemp_core::reference;
 use mlemp_core::scene::{Reference, Side};
 use mlemp_core::viscous::implicit::ImplicitViscous;
 
-fn ghia_err(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64], re: u32) -> (f64, f64) {
+fn ghia_err(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64], re: u32, points: bool) -> (f64, f64) {
     let fs = cell_centred(grid, u, v, p);
     let s = CentreSampler::new(grid, &fs);
     let mut out = [0.0f64; 2];
@@ -30,7 +32,7 @@ fn ghia_err(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64], re: u32) -> (f64, f
                 s.sample("v", c, 0.5)
             };
             out[k] = out[k].max((val - t.value[i]).abs());
-            if std::env::var("EULERIAN_POINTS").is_ok() {
+            if points {
                 println!(
                     "point {comp} {:.4} ghia {:.4} err {:+.4}",
                     c,
@@ -214,7 +216,7 @@ fn main() {
         std::mem::swap(&mut u, &mut un);
         std::mem::swap(&mut v, &mut vn);
         if (s + 1) % (steps / 10).max(1) == 0 || s + 1 == steps {
-            let (eu, ev) = ghia_err(&g, &u, &v, &p, re);
+            let (eu, ev) = ghia_err(&g, &u, &v, &p, re, false);
             println!(
                 "t {:.2} step {} res {:.2e} err u {:.4} v {:.4}",
                 (s + 1) as f64 * dt,
@@ -225,9 +227,8 @@ fn main() {
             );
         }
     }
-    // SAFETY of the output: per-point errors only for the final field
-    unsafe { std::env::set_var("EULERIAN_POINTS", "1") };
-    let (eu, ev) = ghia_err(&g, &u, &v, &p, re);
+    // per-point errors of the final field
+    let (eu, ev) = ghia_err(&g, &u, &v, &p, re, true);
     println!(
         "FINAL re {re} n {n} adv {adv} cfl {cfl} steps {steps} cpu_s {:.1} u {:.4} v {:.4}",
         cpu0.elapsed().as_secs_f64(),
