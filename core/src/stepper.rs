@@ -1,21 +1,27 @@
 //! One MLEMP step (DESIGN section 2), phases in order:
 //!
 //! 1. viscous step on the particles (`mps` only);
-//! 2. P2G: particle velocities -> MAC faces (`kernel`);
-//! 3. viscous step on the grid (`grid`, default) and the body force;
-//! 4. pressure projection (factorised once);
-//! 5. G2P with the FLIP/PIC blend `u_p = flip (u_p + I(du)) + (1 - flip) I(u_g)`;
+//! 2. P2G: particle velocities -> MAC faces (`kernel`; with transfer `apic` each particle sends
+//!    its affine field `u_p + C_p (x_f - x_p)`);
+//! 3. viscous step on the grid (`grid_implicit`, default) and the body force; with
+//!    `grid_implicit` or the `midpoint` pressure split it starts from the old pressure impulse
+//!    (incremental pressure correction);
+//! 4. pressure projection (factorised once; the increment when incremental);
+//! 5. G2P with the FLIP/PIC blend `u_p = flip (u_p + I(du)) + (1 - flip) I(u_g)` (`apic`: also
+//!    `C_p = grad I(u_g)`); with the `midpoint` pressure split the particles also get half of
+//!    this step's impulse of pressure and body force, so they carry and move with the mid-step
+//!    velocity (see [`PressureSplit`]);
 //! 6. advection `x += dt u_p` with the wall-hit rule (clamp, drop the wall-normal velocity);
 //! 7. particle management: at most 2 k^2 per cell (extras removed), empty cells reseeded with
-//!    the grid velocity; then the cell list is rebuilt.
+//!    the particle field of the grid; then the cell list is rebuilt.
 //!
 //! Workspaces are allocated once (in [`Workspace::new`]) and reused.
 
 use crate::diagnostics::{Diagnostics, Reason};
 use crate::grid::{Ghost, MacGrid, SideKind};
-use crate::scene::{P2gScheme, ViscousScheme};
+use crate::scene::{P2gScheme, PressureSplit, TransferScheme, ViscousScheme};
 use crate::simulation::{Simulation, StepError};
-use crate::transfer::g2p_bilinear::{self, FacePair};
+use crate::transfer::g2p_bilinear::FacePair;
 use crate::transfer::{g2p_interp, p2g_kernel, p2g_rbf};
 use crate::viscous;
 use rayon::prelude::*;
@@ -33,6 +39,12 @@ pub struct Workspace {
     /// Increment u_new - u_p2g.
     du: Vec<f64>,
     dv: Vec<f64>,
+    /// The viscous step's input (the transferred field, less the half impulse the particles
+    /// carried under the `midpoint` split, plus the old pressure impulse when incremental);
+    /// after the projection, under `midpoint`, the half impulse `dt (f - grad p / rho) / 2` the
+    /// particles will carry.
+    u_pre: Vec<f64>,
+    v_pre: Vec<f64>,
     keep: Vec<bool>,
     /// MPS kernel constants (viscous scheme `mps`) and particle scratch.
     mps: viscous::mps::MpsConstants,
@@ -41,7 +53,7 @@ pub struct Workspace {
     /// Implicit viscous operator (viscous scheme `grid_implicit`), built on first use.
     implicit: Option<viscous::implicit::ImplicitViscous>,
     p2g: p2g_kernel::P2gWorkspace,
-    /// Pressure increment of the incremental projection (`grid_implicit`).
+    /// Pressure increment of the incremental projection.
     p_inc: Vec<f64>,
 }
 
@@ -54,6 +66,8 @@ impl Workspace {
             v_new: vec![0.0; grid.n_v()],
             du: vec![0.0; grid.n_u()],
             dv: vec![0.0; grid.n_v()],
+            u_pre: vec![0.0; grid.n_u()],
+            v_pre: vec![0.0; grid.n_v()],
             keep: Vec::new(),
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
@@ -189,6 +203,7 @@ impl Simulation {
                     &mut self.ws.u_p2g,
                     &mut self.ws.v_p2g,
                     &mut self.ws.p2g,
+                    schemes.transfer == TransferScheme::Apic,
                 );
             }
             P2gScheme::RbfMq => {
@@ -205,45 +220,56 @@ impl Simulation {
 
         // 3. viscous on the grid + body force
         let t0 = Instant::now();
+        let midpoint = schemes.pressure_split == PressureSplit::Midpoint;
+        // Incremental pressure correction: the predictor carries the last pressure gradient, so
+        // a steady state satisfies nu lap u = grad p / rho for any dt (without it the
+        // backward-Euler splitting error dt nu lap grad p at the walls flattened the open
+        // Poiseuille profile by 2.9% at Re 12.5, CFL 1). Under the midpoint split the particles
+        // carry half of the previous step's impulse, dt_old (f - grad p / rho) / 2: take it off.
+        let incremental = midpoint || schemes.viscous == ViscousScheme::GridImplicit;
+        let carried = if midpoint {
+            0.5 * self.clock.last_dt
+        } else {
+            0.0
+        };
+        self.ws.u_pre.copy_from_slice(&self.ws.u_p2g);
+        self.ws.v_pre.copy_from_slice(&self.ws.v_p2g);
+        if carried > 0.0 {
+            // the particles' velocity without the half impulse they carry
+            self.old_impulse(-carried, rho, force, Field::Pre);
+        }
         match schemes.viscous {
-            ViscousScheme::Grid => viscous::grid::step(
-                &self.grid,
-                &self.ws.u_p2g,
-                &self.ws.v_p2g,
-                &mut self.ws.u_new,
-                &mut self.ws.v_new,
-                nu,
-                force,
-                dt,
-            ),
+            ViscousScheme::Grid => {
+                // explicit: the Laplacian acts on the velocity, the old pressure impulse is
+                // added after it
+                viscous::grid::step(
+                    &self.grid,
+                    &self.ws.u_pre,
+                    &self.ws.v_pre,
+                    &mut self.ws.u_new,
+                    &mut self.ws.v_new,
+                    nu,
+                    force,
+                    dt,
+                );
+                if incremental {
+                    self.old_impulse(dt, rho, [0.0; 2], Field::New);
+                }
+            }
             ViscousScheme::GridImplicit => {
-                // incremental pressure correction: the predictor carries the last pressure
-                // gradient, so a steady state satisfies nu lap u = grad p / rho for any dt
-                // (without it the backward-Euler splitting error dt nu lap grad p at the walls
-                // flattened the open Poiseuille profile by 2.9% at Re 12.5, CFL 1)
+                // backward Euler: the old pressure impulse goes into the right-hand side
+                self.old_impulse(dt, rho, [0.0; 2], Field::Pre);
                 let Workspace {
                     implicit,
-                    du,
-                    dv,
-                    u_p2g,
-                    v_p2g,
+                    u_pre,
+                    v_pre,
                     u_new,
                     v_new,
                     ..
                 } = &mut self.ws;
-                du.copy_from_slice(u_p2g);
-                dv.copy_from_slice(v_p2g);
-                let (grid, p) = (&self.grid, &self.p);
-                crate::pressure::subtract_gradient(
-                    grid,
-                    du,
-                    dv,
-                    |c| (!grid.solid[c]).then(|| p[c]),
-                    dt / rho,
-                );
                 let iv = implicit
                     .get_or_insert_with(|| viscous::implicit::ImplicitViscous::new(&self.grid));
-                iv.step(du, dv, u_new, v_new, nu, force, dt)
+                iv.step(u_pre, v_pre, u_new, v_new, nu, force, dt)
                     .map_err(|e| StepError {
                         step: step_no,
                         reason: Reason::Internal,
@@ -251,8 +277,11 @@ impl Simulation {
                     })?;
             }
             ViscousScheme::Mps => {
-                self.ws.u_new.copy_from_slice(&self.ws.u_p2g);
-                self.ws.v_new.copy_from_slice(&self.ws.v_p2g);
+                self.ws.u_new.copy_from_slice(&self.ws.u_pre);
+                self.ws.v_new.copy_from_slice(&self.ws.v_pre);
+                if incremental {
+                    self.old_impulse(dt, rho, [0.0; 2], Field::New);
+                }
             }
         }
         self.grid
@@ -263,7 +292,6 @@ impl Simulation {
 
         // 4. projection
         let t0 = Instant::now();
-        let incremental = schemes.viscous == ViscousScheme::GridImplicit;
         let info = self.pressure.project(
             &self.grid,
             &mut self.ws.u_new,
@@ -305,6 +333,9 @@ impl Simulation {
         }
         self.grid
             .fill_ghosts(&mut self.ws.du, &mut self.ws.dv, Ghost::Copy);
+        if midpoint {
+            self.half_impulse(dt, rho, force);
+        }
         let g2p_info = g2p_interp::g2p(
             &self.grid,
             &mut self.parts,
@@ -319,7 +350,11 @@ impl Simulation {
             schemes.flip,
             schemes.g2p,
             schemes.eps,
+            schemes.transfer == TransferScheme::Apic,
         );
+        if midpoint {
+            self.add_carried_impulse();
+        }
         // eps fallback fraction over the stencils that apply an eps/ring rule (G2P and P2G)
         let (st, fb) = p2g_info.unwrap_or((0, 0));
         let eps_fallback_fraction = (g2p_info.stencils + st > 0)
@@ -455,7 +490,61 @@ impl Simulation {
         })
     }
 
-    /// x += dt u_p. A particle that would cross a wall (or the wall part of an inflow side) is
+    /// Add the impulse `tau (f - grad p / rho)` of the current (old) pressure and the force `f`
+    /// to the active faces of the viscous input (`Pre`) or the predicted field (`New`).
+    fn old_impulse(&mut self, tau: f64, rho: f64, force: [f64; 2], target: Field) {
+        let ws = &mut self.ws;
+        let (u, v) = match target {
+            Field::Pre => (&mut ws.u_pre, &mut ws.v_pre),
+            Field::New => (&mut ws.u_new, &mut ws.v_new),
+        };
+        let (grid, p) = (&self.grid, &self.p);
+        crate::pressure::subtract_gradient(
+            grid,
+            u,
+            v,
+            |c| (!grid.solid[c]).then(|| p[c]),
+            tau / rho,
+        );
+        add_active(grid, [tau * force[0], tau * force[1]], u, v);
+    }
+
+    /// Pressure split `midpoint`, after the projection: `u_pre` becomes the half impulse the
+    /// particles will carry, `dt (f - grad p / rho) / 2` with the total pressure (with the body
+    /// force, so that a pressure balancing it, e.g. hydrostatic, moves nothing); odd ghosts in
+    /// solids.
+    fn half_impulse(&mut self, dt: f64, rho: f64, force: [f64; 2]) {
+        self.ws.u_pre.iter_mut().for_each(|q| *q = 0.0);
+        self.ws.v_pre.iter_mut().for_each(|q| *q = 0.0);
+        self.old_impulse(0.5 * dt, rho, force, Field::Pre);
+        self.grid
+            .fill_ghosts(&mut self.ws.u_pre, &mut self.ws.v_pre, Ghost::Odd);
+    }
+
+    /// Pressure split `midpoint`, after G2P: every particle also gets the half impulse in
+    /// `u_pre`, so that it moves with (and carries) the mid-step velocity. Beyond a no-slip wall
+    /// the half impulse is odd (zero at the wall: the mid-step velocity keeps the no-slip value;
+    /// the same parity P2G's mirror images give it). The G2P update `du = u_new - u_p2g` has
+    /// already taken off the half carried before.
+    fn add_carried_impulse(&mut self) {
+        let g = &self.grid;
+        let (eu, ev) = (&self.ws.u_pre, &self.ws.v_pre);
+        let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
+        (
+            x.par_iter(),
+            y.par_iter(),
+            u.par_iter_mut(),
+            v.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(1024)
+            .for_each(|(&x, &y, u, v)| {
+                *u += g.sample_u(eu, x, y, Ghost::Odd);
+                *v += g.sample_v(ev, x, y, Ghost::Odd);
+            });
+    }
+
+    /// x += dt u_p (with the `midpoint` pressure split u_p is the mid-step velocity). A particle that would cross a wall (or the wall part of an inflow side) is
     /// clamped just inside and loses its wall-normal velocity; one that would enter a solid cell
     /// is stopped at the solid's surface the same way; periodic sides wrap; a particle that
     /// leaves through an outflow (or back through an inflow) is removed.
@@ -546,20 +635,29 @@ impl Simulation {
         if removed {
             self.parts.retain(&self.ws.keep);
         }
+        let apic = self.scene.schemes.transfer == TransferScheme::Apic;
+        let midpoint = self.scene.schemes.pressure_split == PressureSplit::Midpoint;
+        // reseeded particles take the grid velocity (its gradient as the affine part under
+        // apic) and, under the midpoint split, the carried half impulse
         for &c in &empty {
             let (i, j) = (c % g.nx, c / g.nx);
             let x = (i as f64 + 0.5) * g.dx;
             let y = (j as f64 + 0.5) * g.dy;
-            let vel = g2p_bilinear::velocity_at(
-                g,
-                FacePair {
-                    u: &self.u,
-                    v: &self.v,
-                },
-                x,
-                y,
-            );
-            self.parts.push(x, y, vel[0], vel[1]);
+            let gu = g.eval_u_grad(&g.u_stencil(x, y), &self.u, Ghost::Mirror);
+            let gv = g.eval_v_grad(&g.v_stencil(x, y), &self.v, Ghost::Mirror);
+            let carried = if midpoint {
+                [
+                    g.sample_u(&self.ws.u_pre, x, y, Ghost::Odd),
+                    g.sample_v(&self.ws.v_pre, x, y, Ghost::Odd),
+                ]
+            } else {
+                [0.0, 0.0]
+            };
+            self.parts
+                .push(x, y, gu[0] + carried[0], gv[0] + carried[1]);
+            if apic && let Some(c) = self.parts.c.last_mut() {
+                *c = [gu[1], gu[2], gv[1], gv[2]];
+            }
         }
         if removed || !empty.is_empty() {
             self.parts.sort_by_cell(g);
@@ -593,6 +691,31 @@ impl Simulation {
         if t >= end - 1e-9 * a.window {
             close_window(a, end);
             a.index += 1;
+        }
+    }
+}
+
+/// Which face field [`Simulation::old_impulse`] updates.
+#[derive(Clone, Copy)]
+enum Field {
+    Pre,
+    New,
+}
+
+/// Add the constant `a` to every active face (the faces a body force acts on).
+fn add_active(grid: &MacGrid, a: [f64; 2], u: &mut [f64], v: &mut [f64]) {
+    if a[0] != 0.0 {
+        for (k, x) in u.iter_mut().enumerate() {
+            if grid.u_active(k) {
+                *x += a[0];
+            }
+        }
+    }
+    if a[1] != 0.0 {
+        for (k, x) in v.iter_mut().enumerate() {
+            if grid.v_active(k) {
+                *x += a[1];
+            }
         }
     }
 }

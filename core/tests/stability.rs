@@ -8,7 +8,9 @@
 //! --nocapture --test-threads 1`): cavity Re 3200 / 5000 on 128^2, the 1024^2 grid, and
 //! 100,000 steps of cavity Re 100 on 32^2. Their measured numbers are quoted at each test.
 
-use mlemp_core::scene::{Boundary, EpsSpec, G2pScheme, ViscousScheme, Vortex};
+use mlemp_core::scene::{
+    Boundary, EpsSpec, G2pScheme, PressureSplit, TransferScheme, ViscousScheme, Vortex,
+};
 use mlemp_core::{Diagnostics, Monitor, Reason, Scene, Simulation, Status};
 use std::f64::consts::PI;
 
@@ -155,6 +157,22 @@ fn cfl_sweep_runs_or_fails_with_a_cause() {
             s.time.cfl = cfl;
             let (st, _, n, _) = check(&s);
             println!("{scheme:?} cfl {cfl}: {st:?}, {n} particles");
+        }
+    }
+}
+
+#[test]
+fn cfl_sweep_with_apic_and_the_midpoint_split_runs_or_fails_with_a_cause() {
+    // the cavity cases' schemes
+    for flip in [0.0, 0.95] {
+        for cfl in [0.1, 0.5, 1.0, 2.0, 3.0] {
+            let mut s = cavity(16, 2.0);
+            s.schemes.transfer = TransferScheme::Apic;
+            s.schemes.pressure_split = PressureSplit::Midpoint;
+            s.schemes.flip = flip;
+            s.time.cfl = cfl;
+            let (st, _, n, _) = check(&s);
+            println!("apic flip {flip} midpoint cfl {cfl}: {st:?}, {n} particles");
         }
     }
 }

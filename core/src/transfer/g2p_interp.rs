@@ -274,6 +274,13 @@ impl<'a> Comp<'a> {
                         w1: 0.0,
                         c: 2.0 * uw,
                     },
+                    (Ghost::Odd, Tangential::NoSlip(_)) => Res {
+                        k0: m,
+                        w0: -1.0,
+                        k1: m,
+                        w1: 0.0,
+                        c: 0.0,
+                    },
                     _ => Res::real(m),
                 }
             }
@@ -772,7 +779,10 @@ impl<'a> Ctx<'a> {
 
 /// Update the particle velocities from the corrected grid field `new` and the increment
 /// `delta` (= new - field before the viscous/pressure update) with scheme `scheme`, blend
-/// `flip` in [0, 1] (module docs). Returns the stencil/fallback counts.
+/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`) also sets the particles' affine
+/// parts to the gradient of the bilinear interpolant of `new` (whatever `scheme` gives the
+/// velocity). Returns the stencil/fallback counts.
+#[allow(clippy::too_many_arguments)]
 pub fn g2p(
     grid: &MacGrid,
     parts: &mut Particles,
@@ -781,24 +791,32 @@ pub fn g2p(
     flip: f64,
     scheme: G2pScheme,
     eps: EpsSpec,
+    affine: bool,
 ) -> G2pInfo {
     if scheme == G2pScheme::Bilinear {
-        g2p_bilinear::g2p(grid, parts, new, delta, flip);
+        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine);
         return G2pInfo::default();
     }
     let ctx = Ctx::new(grid, new, delta, scheme, eps);
     let pic = 1.0 - flip;
     let with_delta = flip > 0.0;
-    let Particles { x, y, u, v, .. } = parts;
+    parts.ensure_affine();
+    let Particles { x, y, u, v, c, .. } = parts;
     (
         x.par_iter(),
         y.par_iter(),
         u.par_iter_mut(),
         v.par_iter_mut(),
+        c.par_iter_mut(),
     )
         .into_par_iter()
         .with_min_len(1024)
-        .map(|(&x, &y, u, v)| {
+        .map(|(&x, &y, u, v, c)| {
+            if affine {
+                let gu = grid.eval_u_grad(&grid.u_stencil(x, y), new.u, Ghost::Mirror);
+                let gv = grid.eval_v_grad(&grid.v_stencil(x, y), new.v, Ghost::Mirror);
+                *c = [gu[1], gu[2], gv[1], gv[2]];
+            }
             let (n, d, info) = ctx.sample(x, y, with_delta);
             let mut nu = pic * n[0];
             let mut nv = pic * n[1];
@@ -965,9 +983,9 @@ pub(crate) mod tests {
         for &s in schemes {
             for eps in specs(s) {
                 let mut p = parts.clone();
-                g2p(g, &mut p, new, delta, 0.0, s, eps);
+                g2p(g, &mut p, new, delta, 0.0, s, eps, false);
                 let mut q = parts.clone();
-                g2p(g, &mut q, new, delta, 1.0, s, eps);
+                g2p(g, &mut q, new, delta, 1.0, s, eps, false);
                 for k in 0..p.len() {
                     let e = fu(p.x[k], p.y[k]);
                     let (x, y) = (p.x[k], p.y[k]);
@@ -1050,7 +1068,7 @@ pub(crate) mod tests {
             let parts = cloud(2000, [0.0, 0.0, g.width, g.height], 13);
             for flip in [0.0, 0.95, 1.0] {
                 let mut a = parts.clone();
-                g2p_bilinear::g2p(&g, &mut a, new, delta, flip);
+                g2p_bilinear::g2p(&g, &mut a, new, delta, flip, false);
                 let mut b = parts.clone();
                 let info = g2p(
                     &g,
@@ -1060,6 +1078,7 @@ pub(crate) mod tests {
                     flip,
                     G2pScheme::RbfMq,
                     EpsSpec::Fixed { value: 0.0 },
+                    false,
                 );
                 assert_eq!(
                     info,
@@ -1077,6 +1096,7 @@ pub(crate) mod tests {
                     flip,
                     G2pScheme::Bilinear,
                     EpsSpec::Optimum,
+                    false,
                 );
                 assert_eq!(none.fallback_fraction(), None);
                 let mut m: f64 = 0.0;
@@ -1096,6 +1116,7 @@ pub(crate) mod tests {
                 0.5,
                 G2pScheme::RbfMq,
                 EpsSpec::Exact,
+                false,
             );
             assert_eq!(info.fallback_fraction(), Some(1.0));
         }
@@ -1117,6 +1138,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::RbfMq,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(
             info,
@@ -1133,6 +1155,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::RbfBubble,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(
             info,
@@ -1150,6 +1173,7 @@ pub(crate) mod tests {
             0.0,
             G2pScheme::Divfree,
             EpsSpec::Optimum,
+            false,
         );
         assert_eq!(info.stencils, n);
         assert!(p.u.iter().chain(&p.v).all(|x| x.is_finite()));
@@ -1293,7 +1317,16 @@ pub(crate) mod tests {
             let mut p = parts.clone();
             for _ in 0..31 {
                 let t0 = Instant::now();
-                std::hint::black_box(g2p(&g, &mut p, new, delta, 0.95, s, EpsSpec::Optimum));
+                std::hint::black_box(g2p(
+                    &g,
+                    &mut p,
+                    new,
+                    delta,
+                    0.95,
+                    s,
+                    EpsSpec::Optimum,
+                    false,
+                ));
                 t.push(t0.elapsed().as_secs_f64());
             }
             t.sort_by(f64::total_cmp);
