@@ -447,14 +447,17 @@ pub enum G2pScheme {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum TransferScheme {
-    /// Particles carry a velocity only: P2G of u_p, G2P with the FLIP/PIC blend (default).
-    #[default]
+    /// Particles carry a velocity only: P2G of u_p, G2P with the FLIP/PIC blend.
     Flip,
     /// Affine particle-in-cell: particles also carry the velocity gradient C_p of the grid field
     /// at their position; P2G transfers the affine field u_p + C_p (x_f - x_p), so an affine
     /// velocity field survives P2G -> G2P exactly (needs `p2g: kernel`; C_p is the gradient of
     /// the bilinear interpolant whichever `g2p` scheme gives u_p).
-    /// The FLIP/PIC blend still applies to u_p (flip = 0 is pure APIC).
+    /// The FLIP/PIC blend still applies to u_p (flip = 0 is pure APIC). Default: with
+    /// `flip: 0` and the `midpoint` split it met every cavity, channel and step bar measured
+    /// (README), reproduces linear (Couette) profiles exactly, and reaches a steady state
+    /// without the FLIP blend's particle noise.
+    #[default]
     Apic,
 }
 
@@ -463,13 +466,12 @@ pub enum TransferScheme {
 #[serde(rename_all = "snake_case")]
 pub enum PressureSplit {
     /// All of it at G2P, before they move: the particles carry and move with the end-of-step
-    /// velocity (default; the scheme as first built). First order in time, and dissipative:
+    /// velocity (the scheme as first built). First order in time, and dissipative:
     /// the next projection removes an O(dt) gradient part of the advected field, an energy
     /// loss of dt^2 |grad p|^2 per step, a numerical viscosity ~ dt |u|^2 (measured on a
     /// Taylor-Green vortex at 64^2, CFL 1: +11 % of nu at nu = 0.0025; the main error of the
     /// cavity at Re 400-1000). Its damping also hides particle noise: keep it with a nearly
-    /// pure FLIP blend (the Couette case, flip 0.995).
-    #[default]
+    /// pure FLIP blend (flip 0.995 met the Couette start-up this way).
     End,
     /// The particles carry and move with the mid-step velocity `u + dp / 2` (`dp` here the
     /// impulse of pressure and body force, `dt (f - grad p / rho)`; odd beyond walls, so the
@@ -477,9 +479,10 @@ pub enum PressureSplit {
     /// off the transferred field and the whole old pressure impulse put on before the viscous
     /// step, so the projection only finds the pressure increment (incremental pressure
     /// correction: the viscous/pressure splitting no longer shifts the steady state with dt,
-    /// and a box under gravity comes to rest). Second order in time; the projection no longer dissipates (Taylor-Green
-    /// at 64^2, CFL 1: nu_eff = 0.99 nu with `transfer: apic`). The pressure written out is the
-    /// physical one. Used by the cavity cases, with `transfer: apic` and `flip: 0`.
+    /// and a box under gravity comes to rest). Second order in time; the projection no
+    /// longer dissipates (Taylor-Green at 64^2, CFL 1: nu_eff = 0.99 nu with `transfer: apic`). The pressure written out is the
+    /// physical one. Default (with `transfer: apic` and `flip: 0`).
+    #[default]
     Midpoint,
 }
 
@@ -509,13 +512,15 @@ pub struct Schemes {
     pub p2g: P2gScheme,
     /// Default: `bilinear`.
     pub g2p: G2pScheme,
-    /// FLIP fraction in [0, 1]: u_p = flip (u_p + I(du_g)) + (1 - flip) I(u_g). Default: 0.95.
+    /// FLIP fraction in [0, 1]: u_p = flip (u_p + I(du_g)) + (1 - flip) I(u_g). Default: 0 (pure
+    /// APIC; the 0.95 was the best plain-FLIP blend, but with APIC it only adds particle
+    /// noise: cavity Re 100 64² no longer reaches the 1e-3 steady test, 26 vs 5.5 CPU s).
     pub flip: f64,
     /// Default: `{"policy": "optimum"}`.
     pub eps: EpsSpec,
-    /// Default: `flip`.
+    /// Default: `apic`.
     pub transfer: TransferScheme,
-    /// Default: `end`.
+    /// Default: `midpoint`.
     pub pressure_split: PressureSplit,
 }
 
@@ -525,10 +530,10 @@ impl Default for Schemes {
             viscous: ViscousScheme::GridImplicit,
             p2g: P2gScheme::Kernel,
             g2p: G2pScheme::Bilinear,
-            flip: 0.95,
+            flip: 0.0,
             eps: EpsSpec::Optimum,
-            transfer: TransferScheme::Flip,
-            pressure_split: PressureSplit::End,
+            transfer: TransferScheme::Apic,
+            pressure_split: PressureSplit::Midpoint,
         }
     }
 }

@@ -391,10 +391,10 @@ fn inviscid_closed_box_energy_does_not_grow() {
     // nu = 0, walls at rest, u = sin(pi x) cos(pi y), v = -cos(pi x) sin(pi y) (zero normal
     // velocity on every wall): a steady Euler solution with E = rho A^2 W H / 4 = 0.25. Nothing
     // supplies energy, so neither the grid nor the particle energy may rise above its start.
-    // Measured at 32^2, default schemes, t = 2 (133 steps): the first transfer (kernel P2G)
-    // leaves the grid 0.942 E0, after which grid and particle energies fall every step (by at
-    // least 0.42 % and 0.56 %); E(t = 2) = 0.58 E0 grid, 0.62 E0 particles. That loss is
-    // numerical dissipation (an effective viscosity ~1e-3 at 64^2, see the periodic test below).
+    // Measured at 32^2, default schemes (apic, flip 0, midpoint), t = 2 (136 steps): the
+    // first transfer (kernel P2G) leaves the grid 0.942 E0 and the particles 0.91 E0; after that
+    // neither rises in any step, and E(t = 2) = 0.940 E0 grid, 0.906 E0 particles. (The plain
+    // FLIP 0.95 / `end` scheme lost 42 % by t = 2: E = 0.58 E0, its projection dissipation.)
     let s = taylor_green_box(32, 2.0);
     let (grid, parts) = energies(&s);
     let e0 = 0.25;
@@ -427,9 +427,12 @@ fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
     // the inviscid closed-box Taylor–Green mode rises above its start. Measured to t = 4:
     // +5.0e-4 at 16^2, +1.7e-4 at 32^2, +4.8e-5 at 64^2: it falls with h (observed order 1.6,
     // 1.8), and the bound below is twice the 16^2 value. The grid energy never exceeds its
-    // first-step value. The default flip = 0.95 never gains (test above).
+    // first-step value. (Measured with the plain FLIP transfer and the `end` split; the default
+    // schemes never gain, test above.)
     let mut s = taylor_green_box(16, 4.0);
     s.schemes.flip = 1.0;
+    s.schemes.transfer = TransferScheme::Flip;
+    s.schemes.pressure_split = PressureSplit::End;
     let (grid, parts) = energies(&s);
     let gain = parts.iter().cloned().fold(0.0, f64::max) / parts[0] - 1.0;
     println!("flip 1, 16^2: particle energy gain {gain:.3e}");
@@ -441,7 +444,7 @@ fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
 /// u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01 (Re = U L / nu = 100),
 /// to t = 1. Returns (relative error of the energy decay rate fitted over every step against
 /// 16 pi^2 nu, max |u - u_exact| / (U0 F(t)) at cell centres at t = 1).
-fn periodic_taylor_green(n: usize) -> (f64, f64) {
+fn periodic_taylor_green(n: usize, plain_flip: bool) -> (f64, f64) {
     let path = format!(
         "{}/../cases/taylor-green-re100.json",
         env!("CARGO_MANIFEST_DIR")
@@ -459,6 +462,11 @@ fn periodic_taylor_green(n: usize) -> (f64, f64) {
     );
     s.grid.nx = n;
     s.grid.ny = n;
+    if plain_flip {
+        s.schemes.transfer = TransferScheme::Flip;
+        s.schemes.flip = 0.95;
+        s.schemes.pressure_split = PressureSplit::End;
+    }
     let mut sim = Simulation::new(&s).unwrap();
     let (mut ts, mut ls) = (Vec::new(), Vec::new());
     while sim.clock().time < 1.0 - 1e-12 {
@@ -495,14 +503,14 @@ fn periodic_taylor_green(n: usize) -> (f64, f64) {
 }
 
 #[test]
-fn periodic_taylor_green_decays_at_the_analytic_rate_to_first_order() {
+fn periodic_taylor_green_plain_flip_decays_at_the_analytic_rate_to_first_order() {
     // Exact: E(t) = (U0^2 / 4) exp(-16 pi^2 nu t) (refdata/analytic.md section 4, k = 2 pi).
-    // Measured (default schemes, cfl 0.5): decay-rate error +21.7 % / +12.4 % / +6.9 % at
+    // Measured (the plain FLIP 0.95 transfer with the `end` split, cfl 0.5): decay-rate error +21.7 % / +12.4 % / +6.9 % at
     // 16^2 / 32^2 / 64^2 (observed order 0.81, 0.85), velocity error 18 % / 10 % / 5.3 %. The
     // scheme decays too fast: the excess is an effective viscosity 2.2e-3 / 1.2e-3 / 6.9e-4,
     // first order in h (the PIC share of the blend: (1 - flip) h^2 / dt ~ h at fixed CFL).
     let ns = [16, 32, 64];
-    let r: Vec<(f64, f64)> = ns.iter().map(|&n| periodic_taylor_green(n)).collect();
+    let r: Vec<(f64, f64)> = ns.iter().map(|&n| periodic_taylor_green(n, true)).collect();
     for (n, (re, ue)) in ns.iter().zip(&r) {
         println!("periodic TG {n}^2: decay-rate error {re:+.4}, velocity error {ue:.4}");
     }
@@ -823,4 +831,27 @@ fn long_run_stays_bounded() {
         "{}",
         track.max_div_particle
     );
+}
+
+#[test]
+fn periodic_taylor_green_default_schemes_decay_at_the_analytic_rate() {
+    // The defaults (apic, flip 0, midpoint split): no projection dissipation and no PIC
+    // smoothing, so what is left is the grid's second-order truncation. Measured (cfl 0.5):
+    // decay-rate error +0.20 % / -0.93 % / -0.56 % at 16^2 / 32^2 / 64^2, velocity error
+    // 5.6 % / 0.85 % / 0.07 % (observed order 2.7, 3.6).
+    let ns = [16, 32, 64];
+    let r: Vec<(f64, f64)> = ns
+        .iter()
+        .map(|&n| periodic_taylor_green(n, false))
+        .collect();
+    for (n, (re, ue)) in ns.iter().zip(&r) {
+        println!("periodic TG {n}^2 (defaults): decay-rate error {re:+.4}, velocity error {ue:.4}");
+    }
+    for w in r.windows(2) {
+        let order_u = (w[0].1 / w[1].1).log2();
+        println!("  observed velocity order {order_u:.2}");
+        assert!(order_u > 1.5, "velocity order {order_u}");
+    }
+    assert!(r[1..].iter().all(|&(re, _)| re.abs() < 0.015), "{r:?}");
+    assert!(r[2].1 < 0.01, "64^2 velocity error {}", r[2].1);
 }
