@@ -9,6 +9,14 @@
 
 use crate::scene::{Boundary, InflowProfile, Scene, Side};
 
+/// `x.floor()` without the libm call (x86-64 without SSE4.1 has no rounding instruction; this
+/// was 6% of a cavity step). Exact for finite |x| < 2^63; NaN gives 0, as `NaN as isize` does.
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
 /// What a side of the grid is, as the solver sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SideKind {
@@ -638,8 +646,8 @@ impl MacGrid {
     /// Cell index containing (x, y) (clamped to the grid).
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> usize {
-        let i = ((x / self.dx).floor().max(0.0) as usize).min(self.nx - 1);
-        let j = ((y / self.dy).floor().max(0.0) as usize).min(self.ny - 1);
+        let i = (floor(x / self.dx).max(0.0) as usize).min(self.nx - 1);
+        let j = (floor(y / self.dy).max(0.0) as usize).min(self.ny - 1);
         j * self.nx + i
     }
 
@@ -654,7 +662,7 @@ impl MacGrid {
     pub fn u_stencil(&self, x: f64, y: f64) -> Stencil {
         let (i0, i1, tx) = self.axis_nodes(x / self.dx, self.nx, self.periodic_x(), true);
         let fy = y / self.dy - 0.5;
-        let jf = fy.floor();
+        let jf = floor(fy);
         Stencil {
             a0: i0,
             a1: i1,
@@ -728,7 +736,7 @@ impl MacGrid {
     pub fn v_stencil(&self, x: f64, y: f64) -> Stencil {
         let (j0, j1, ty) = self.axis_nodes(y / self.dy, self.ny, self.periodic_y(), true);
         let fx = x / self.dx - 0.5;
-        let if_ = fx.floor();
+        let if_ = floor(fx);
         Stencil {
             a0: j0,
             a1: j1,
@@ -795,7 +803,7 @@ impl MacGrid {
     #[inline]
     fn axis_nodes(&self, f: f64, n: usize, periodic: bool, _faces: bool) -> (usize, usize, f64) {
         if periodic {
-            let fl = f.floor();
+            let fl = floor(f);
             let t = f - fl;
             let i0 = (fl as isize).rem_euclid(n as isize) as usize;
             let i1 = (i0 + 1) % n;
@@ -803,7 +811,7 @@ impl MacGrid {
         } else {
             // nodes 0..=n
             let fc = f.clamp(0.0, n as f64);
-            let i0 = (fc.floor() as usize).min(n - 1);
+            let i0 = (floor(fc) as usize).min(n - 1);
             (i0, i0 + 1, fc - i0 as f64)
         }
     }
@@ -842,6 +850,35 @@ impl MacGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_floor_equals_std_floor() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999999999,
+            -2.000000001,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+            4.5e18,
+            -4.5e18,
+            1e-300,
+            -1e-300,
+        ];
+        let mut x = 0.123_f64;
+        for _ in 0..10_000 {
+            x = (x * 9301.0 + 0.49297) % 1.0;
+            vals.push((x - 0.5) * 1e4);
+        }
+        for v in vals {
+            assert_eq!(floor(v), v.floor(), "{v}");
+        }
+        assert_eq!(floor(f64::NAN), 0.0);
+    }
 
     fn box_grid(nx: usize, ny: usize, lid: f64) -> MacGrid {
         let mut s = Scene::default();

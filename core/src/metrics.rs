@@ -87,6 +87,12 @@ pub fn open_metrics(
             }
             if let Some(&(_, uc)) = centre.last() {
                 put("outlet_centre_over_umean", uc / um);
+                // diagnostic: the same 99% rule against the grid's own developed centre
+                // velocity (on a coarse grid the outlet sits below 1.5 U_mean, which moves the
+                // 1.5-based crossing far downstream)
+                if let Some(x) = first_crossing(&centre, 0.99 * uc) {
+                    put("development_length_own_outlet_over_h", x / h);
+                }
             }
             let i = grid.nx - 1;
             let err = (0..grid.ny)

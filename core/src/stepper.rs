@@ -351,10 +351,11 @@ impl Simulation {
             schemes.g2p,
             schemes.eps,
             schemes.transfer == TransferScheme::Apic,
+            midpoint.then_some(FacePair {
+                u: &self.ws.u_pre,
+                v: &self.ws.v_pre,
+            }),
         );
-        if midpoint {
-            self.add_carried_impulse();
-        }
         // eps fallback fraction over the stencils that apply an eps/ring rule (G2P and P2G)
         let (st, fb) = p2g_info.unwrap_or((0, 0));
         let eps_fallback_fraction = (g2p_info.stencils + st > 0)
@@ -519,29 +520,6 @@ impl Simulation {
         self.old_impulse(0.5 * dt, rho, force, Field::Pre);
         self.grid
             .fill_ghosts(&mut self.ws.u_pre, &mut self.ws.v_pre, Ghost::Odd);
-    }
-
-    /// Pressure split `midpoint`, after G2P: every particle also gets the half impulse in
-    /// `u_pre`, so that it moves with (and carries) the mid-step velocity. Beyond a no-slip wall
-    /// the half impulse is odd (zero at the wall: the mid-step velocity keeps the no-slip value;
-    /// the same parity P2G's mirror images give it). The G2P update `du = u_new - u_p2g` has
-    /// already taken off the half carried before.
-    fn add_carried_impulse(&mut self) {
-        let g = &self.grid;
-        let (eu, ev) = (&self.ws.u_pre, &self.ws.v_pre);
-        let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
-        (
-            x.par_iter(),
-            y.par_iter(),
-            u.par_iter_mut(),
-            v.par_iter_mut(),
-        )
-            .into_par_iter()
-            .with_min_len(1024)
-            .for_each(|(&x, &y, u, v)| {
-                *u += g.sample_u(eu, x, y, Ghost::Odd);
-                *v += g.sample_v(ev, x, y, Ghost::Odd);
-            });
     }
 
     /// x += dt u_p (with the `midpoint` pressure split u_p is the mid-step velocity). A particle that would cross a wall (or the wall part of an inflow side) is

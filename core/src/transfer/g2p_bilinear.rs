@@ -30,7 +30,8 @@ pub fn velocity_at(grid: &MacGrid, f: FacePair<'_>, x: f64, y: f64) -> [f64; 2] 
 /// Update the particle velocities from the corrected grid field `new` and the increment `delta`
 /// (= new - field before the viscous/pressure update), blend factor `flip` in [0, 1].
 /// With `affine` (transfer `apic`) the particle's affine part `C_p` is set to the gradient of
-/// the bilinear interpolant of `new` at the particle (no-slip ghosts).
+/// the bilinear interpolant of `new` at the particle (no-slip ghosts). `carried` (pressure split
+/// `midpoint`: the half impulse the particles carry) is added after the blend, odd beyond walls.
 pub fn g2p(
     grid: &MacGrid,
     parts: &mut Particles,
@@ -38,6 +39,7 @@ pub fn g2p(
     delta: FacePair<'_>,
     flip: f64,
     affine: bool,
+    carried: Option<FacePair<'_>>,
 ) {
     let pic = 1.0 - flip;
     parts.ensure_affine();
@@ -69,6 +71,10 @@ pub fn g2p(
             if flip > 0.0 {
                 nu += flip * (*u + grid.eval_u(&su, delta.u, Ghost::Copy));
                 nv += flip * (*v + grid.eval_v(&sv, delta.v, Ghost::Copy));
+            }
+            if let Some(h) = carried {
+                nu += grid.eval_u(&su, h.u, Ghost::Odd);
+                nv += grid.eval_v(&sv, h.v, Ghost::Odd);
             }
             *u = nu;
             *v = nv;

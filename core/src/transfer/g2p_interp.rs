@@ -86,7 +86,7 @@
 //! eps is recomputed per particle (5 loads and a square root), which avoids a per-step
 //! buffer. No solids: the grid rejects them, so `ring_touches_solid` never occurs.
 
-use crate::grid::{Ghost, MacGrid, Tangential};
+use crate::grid::{Ghost, MacGrid, Tangential, floor};
 use crate::interp::divfree::{self, DivFreeCell, MacFaces};
 use crate::interp::shape::{self, EpsChoice, EpsParams};
 use crate::interp::{bicubic, bubble, rbf_mq};
@@ -347,12 +347,12 @@ impl<'a> Comp<'a> {
                 Axis::Normal => {
                     let cells = self.cells[ax] as f64;
                     let fc = f.clamp(0.0, cells);
-                    let k = (fc.floor() as isize).min(self.cells[ax] as isize - 1);
+                    let k = (floor(fc) as isize).min(self.cells[ax] as isize - 1);
                     c[ax] = k;
                     t[ax] = fc - k as f64;
                 }
                 _ => {
-                    let k = f.floor();
+                    let k = floor(f);
                     c[ax] = k as isize;
                     t[ax] = f - k;
                 }
@@ -566,11 +566,11 @@ fn pressure_cell(grid: &MacGrid, x: f64, y: f64) -> Loc {
     let axis = |p: f64, inv_h: f64, n: usize, periodic: bool| -> (isize, f64) {
         let f = p * inv_h;
         if periodic {
-            let k = f.floor();
+            let k = floor(f);
             (k as isize, f - k)
         } else {
             let fc = f.clamp(0.0, n as f64);
-            let k = (fc.floor() as isize).min(n as isize - 1);
+            let k = (floor(fc) as isize).min(n as isize - 1);
             (k, fc - k as f64)
         }
     };
@@ -781,7 +781,8 @@ impl<'a> Ctx<'a> {
 /// `delta` (= new - field before the viscous/pressure update) with scheme `scheme`, blend
 /// `flip` in [0, 1] (module docs); `affine` (transfer `apic`) also sets the particles' affine
 /// parts to the gradient of the bilinear interpolant of `new` (whatever `scheme` gives the
-/// velocity). Returns the stencil/fallback counts.
+/// velocity); `carried` (pressure split `midpoint`) is added after the blend, odd beyond walls.
+/// Returns the stencil/fallback counts.
 #[allow(clippy::too_many_arguments)]
 pub fn g2p(
     grid: &MacGrid,
@@ -792,9 +793,10 @@ pub fn g2p(
     scheme: G2pScheme,
     eps: EpsSpec,
     affine: bool,
+    carried: Option<FacePair<'_>>,
 ) -> G2pInfo {
     if scheme == G2pScheme::Bilinear {
-        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine);
+        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine, carried);
         return G2pInfo::default();
     }
     let ctx = Ctx::new(grid, new, delta, scheme, eps);
@@ -823,6 +825,10 @@ pub fn g2p(
             if with_delta {
                 nu += flip * (*u + d[0]);
                 nv += flip * (*v + d[1]);
+            }
+            if let Some(h) = carried {
+                nu += grid.sample_u(h.u, x, y, Ghost::Odd);
+                nv += grid.sample_v(h.v, x, y, Ghost::Odd);
             }
             *u = nu;
             *v = nv;
@@ -983,9 +989,9 @@ pub(crate) mod tests {
         for &s in schemes {
             for eps in specs(s) {
                 let mut p = parts.clone();
-                g2p(g, &mut p, new, delta, 0.0, s, eps, false);
+                g2p(g, &mut p, new, delta, 0.0, s, eps, false, None);
                 let mut q = parts.clone();
-                g2p(g, &mut q, new, delta, 1.0, s, eps, false);
+                g2p(g, &mut q, new, delta, 1.0, s, eps, false, None);
                 for k in 0..p.len() {
                     let e = fu(p.x[k], p.y[k]);
                     let (x, y) = (p.x[k], p.y[k]);
@@ -1068,7 +1074,7 @@ pub(crate) mod tests {
             let parts = cloud(2000, [0.0, 0.0, g.width, g.height], 13);
             for flip in [0.0, 0.95, 1.0] {
                 let mut a = parts.clone();
-                g2p_bilinear::g2p(&g, &mut a, new, delta, flip, false);
+                g2p_bilinear::g2p(&g, &mut a, new, delta, flip, false, None);
                 let mut b = parts.clone();
                 let info = g2p(
                     &g,
@@ -1079,6 +1085,7 @@ pub(crate) mod tests {
                     G2pScheme::RbfMq,
                     EpsSpec::Fixed { value: 0.0 },
                     false,
+                    None,
                 );
                 assert_eq!(
                     info,
@@ -1097,6 +1104,7 @@ pub(crate) mod tests {
                     G2pScheme::Bilinear,
                     EpsSpec::Optimum,
                     false,
+                    None,
                 );
                 assert_eq!(none.fallback_fraction(), None);
                 let mut m: f64 = 0.0;
@@ -1117,6 +1125,7 @@ pub(crate) mod tests {
                 G2pScheme::RbfMq,
                 EpsSpec::Exact,
                 false,
+                None,
             );
             assert_eq!(info.fallback_fraction(), Some(1.0));
         }
@@ -1139,6 +1148,7 @@ pub(crate) mod tests {
             G2pScheme::RbfMq,
             EpsSpec::Optimum,
             false,
+            None,
         );
         assert_eq!(
             info,
@@ -1156,6 +1166,7 @@ pub(crate) mod tests {
             G2pScheme::RbfBubble,
             EpsSpec::Optimum,
             false,
+            None,
         );
         assert_eq!(
             info,
@@ -1174,6 +1185,7 @@ pub(crate) mod tests {
             G2pScheme::Divfree,
             EpsSpec::Optimum,
             false,
+            None,
         );
         assert_eq!(info.stencils, n);
         assert!(p.u.iter().chain(&p.v).all(|x| x.is_finite()));
@@ -1326,6 +1338,7 @@ pub(crate) mod tests {
                     s,
                     EpsSpec::Optimum,
                     false,
+                    None,
                 ));
                 t.push(t0.elapsed().as_secs_f64());
             }

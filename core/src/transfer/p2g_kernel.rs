@@ -12,7 +12,7 @@
 //! Scatter in a fixed number of particle blocks (by cell row) into per-block buffers, summed in
 //! block order: parallel, and the same bits for any thread count.
 
-use crate::grid::{FaceKind, Ghost, MacGrid, Tangential};
+use crate::grid::{FaceKind, Ghost, MacGrid, Tangential, floor};
 use crate::particles::Particles;
 use crate::scene::Side;
 use rayon::prelude::*;
@@ -46,10 +46,10 @@ fn splat(
     pb: bool,
     idx: impl Fn(usize, usize) -> usize,
 ) {
-    let a0f = fa.floor();
+    let a0f = floor(fa);
     let ta = fa - a0f;
     let a0 = a0f as isize;
-    let b0f = fb.floor();
+    let b0f = floor(fb);
     let tb = fb - b0f;
     let b0 = b0f as isize;
     for (da, wa) in [(0isize, 1.0 - ta), (1, ta)] {
@@ -163,8 +163,8 @@ pub fn p2g(
             // mirror images within half a cell of a wall, solid surface or outflow
             let (fx, fy) = (x / dx, y / dy);
             let (ci, cj) = (
-                (fx.floor().max(0.0) as usize).min(nx - 1),
-                (fy.floor().max(0.0) as usize).min(ny - 1),
+                (floor(fx).max(0.0) as usize).min(nx - 1),
+                (floor(fy).max(0.0) as usize).min(ny - 1),
             );
             let (ox, oy) = (fx - ci as f64, fy - cj as f64);
             if oy < 0.5 {
@@ -318,6 +318,7 @@ mod tests {
             FacePair { u: &zu, v: &zv },
             0.0,
             affine,
+            None,
         );
         let (mut u2, mut v2) = (zu.clone(), zv.clone());
         p2g(
