@@ -75,6 +75,35 @@ fn open_poiseuille_keeps_the_parabola() {
 }
 
 #[test]
+fn open_couette_and_poiseuille_at_high_re_keep_their_profiles() {
+    // Re 1000 / 1250: the profile is carried in from the inlet, not diffused across the gap;
+    // measured (defaults: apic, flip 0, midpoint): steady by t = 18 / 14, middle third 0.09% /
+    // 0.14%, inlet 0.01% / 0.12%, outlet 0.44% / 0.14% (the plain FLIP 0.95 scheme: 2.2% / 5.2%
+    // in the middle third at t = 1500)
+    for name in ["couette-open-re1000", "poiseuille-open-re1250"] {
+        let (m, _) = run(&case(name, &[]));
+        let [mid, first, last] = profile_errors(name, &m);
+        assert!(mid <= 0.005, "{name}: middle third {mid}");
+        assert!(
+            first <= 0.005 && last <= 0.005,
+            "{name}: inlet {first}, outlet {last}"
+        );
+    }
+}
+
+#[test]
+fn channel_re100_outlet_is_parabolic_at_the_case_resolution() {
+    // 200x20 (the case): outlet centre 1.4934 U_mean measured (within 1% of 1.5); the
+    // development length needs the finer grid (ignored test below)
+    let (m, _) = run(&case("channel-re100", &["stop.t_end=12"]));
+    let c = m["outlet_centre_over_umean"];
+    let e = m["outlet_profile_max_err_over_umax"];
+    println!("channel Re 100 200x20: outlet centre / U_mean = {c:.4}, profile error {e:.4}");
+    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
+    assert!(e <= 0.01, "outlet profile error {e}");
+}
+
+#[test]
 fn flux_balance_and_particle_count_over_ten_flow_throughs() {
     // U_mean = 0.5 through a channel of length 5: a flow-through is 10 time units
     let scene = case(
@@ -152,11 +181,14 @@ fn injection_keeps_the_inlet_cells_filled() {
 }
 
 #[test]
-#[ignore = "minutes: channel Re 100 at ny = 40"]
+#[ignore = "minutes: channel Re 100 at ny = 80"]
 fn channel_re100_development_length_and_outlet() {
+    // measured L/H (Durst 4.54): 5.46 / 4.86 / 4.73 at 200x20 / 400x40 / 800x80 (+20%, +6.9%,
+    // +4.1%; Richardson limit about +3.4%), outlet centre 1.4934 / 1.4980 / 1.4991 U_mean;
+    // 800x80: steady at t = 10, 1201 steps, 131 CPU s
     let (m, _) = run(&case(
         "channel-re100",
-        &["grid.nx=400", "grid.ny=40", "stop.t_end=30"],
+        &["grid.nx=800", "grid.ny=80", "stop.t_end=30"],
     ));
     let l = m["development_length_over_h"];
     let d = m["development_length_durst_over_h"];

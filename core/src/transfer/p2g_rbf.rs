@@ -9,7 +9,8 @@
 //! distance `(dx_p/dx)^2 + (dy_p/dy)^2` is taken (ties: first in the deterministic cell-list
 //! order). The 4-node flat-limit interpolant (eps = 0: the optimum-eps ring for scattered
 //! particles, report 6.4 step 5, is not implemented) is evaluated at the face, with node
-//! coordinates relative to the face (no cancellation).
+//! coordinates relative to the face (no cancellation), in closed form
+//! ([`flat_limit::four_node_limit`], checked against the general Laurent expansion).
 //!
 //! Fallback: on **any** [`FlatLimitError`] (empty quadrant, coincident nodes such as a
 //! particle exactly on a wall and its own ghost, failed validity checks) the face takes the
@@ -22,12 +23,11 @@
 //! The interpolant reproduces constants and linear fields exactly (the flat limit of 4 nodes in
 //! general position contains the linear polynomials). Unlike the kernel average it is not a
 //! convex combination: it can overshoot the particle values (it interpolates, it does not
-//! smooth). Cost: one small dense expansion (pivoted QR / SVD of the 4-node block-Toeplitz
-//! system) per face, plus its internal temporary vectors; parallel over face rows,
-//! deterministic.
+//! smooth). Cost: the candidate scan plus about 60 flops per face, no allocation; parallel
+//! over face rows, deterministic.
 
 use crate::grid::{MacGrid, SideKind};
-use crate::interp::flat_limit::{self, FlatLimitError, FlatLimitParams};
+use crate::interp::flat_limit::{self, FlatLimitError};
 use crate::particles::Particles;
 use crate::scene::Side;
 use rayon::prelude::*;
@@ -101,14 +101,14 @@ impl Face {
     }
 
     /// `(value, empty, fallback)`: the flat-limit value, else the kernel value, else `None`.
-    fn finish(&self, params: &FlatLimitParams) -> (Option<f64>, bool, bool) {
+    fn finish(&self) -> (Option<f64>, bool, bool) {
         let kernel = (self.sw > 0.0).then(|| self.swf / self.sw);
         let rbf = if let Some(q) = self.best.iter().position(|b| b.0 == f64::INFINITY) {
             Err(FlatLimitError::EmptyQuadrant { quadrant: q })
         } else {
             let nodes = self.best.map(|b| b.1);
             let vals = self.best.map(|b| b.2);
-            flat_limit::interpolate(&nodes, &vals, [0.0, 0.0], 0.0, params).map(|r| r.value)
+            flat_limit::four_node_limit(&nodes, &vals, [0.0, 0.0])
         };
         match rbf {
             Ok(v) if v.is_finite() => (Some(v), false, false),
@@ -123,13 +123,6 @@ impl Face {
 /// support, faces attempted (all non-wall faces), faces that used the kernel value or stayed
 /// empty.
 pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (usize, u64, u64) {
-    // eps = 0: only P0 is needed (exact from the leading Toeplitz blocks for any K), and the
-    // radius check is skipped at eps = 0, so no positive-order terms are expanded (the solve
-    // shrinks from 8 to 5 blocks of 4 for pole order 2: about 3x cheaper).
-    let params = FlatLimitParams {
-        terms: 0,
-        ..FlatLimitParams::default()
-    };
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny) = (grid.nx, grid.ny);
     let px = grid.periodic_x().then_some(grid.width);
@@ -181,7 +174,7 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
                         }
                     }
                 }
-                let (val, empty, fb) = face.finish(&params);
+                let (val, empty, fb) = face.finish();
                 if let Some(val) = val {
                     *out = val;
                 }
@@ -229,7 +222,7 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
                         }
                     }
                 }
-                let (val, empty, fb) = face.finish(&params);
+                let (val, empty, fb) = face.finish();
                 if let Some(val) = val {
                     *out = val;
                 }
