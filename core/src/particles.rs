@@ -32,6 +32,8 @@ pub struct Particles {
     cell_of: Vec<usize>,
     #[serde(skip)]
     perm: Vec<usize>,
+    #[serde(skip)]
+    next: Vec<usize>,
 }
 
 /// SplitMix64: a small, fast, reproducible generator for jitter and reseeding.
@@ -114,13 +116,18 @@ impl Particles {
         p
     }
 
-    /// Reorder the particles by cell (stable counting sort) and rebuild `cell_start`.
+    /// Reorder the particles by cell (stable counting sort) and rebuild `cell_start`. The cell
+    /// indices and the gathers run in parallel, the counting pass serially (deterministic).
     pub fn sort_by_cell(&mut self, grid: &MacGrid) {
+        use rayon::prelude::*;
+        const MIN: usize = 4096;
         let n = self.len();
         let nc = grid.n_cells();
-        self.cell_of.clear();
-        self.cell_of
-            .extend((0..n).map(|p| grid.cell_of(self.x[p], self.y[p])));
+        self.cell_of.resize(n, 0);
+        (&mut self.cell_of, &self.x, &self.y)
+            .into_par_iter()
+            .with_min_len(MIN)
+            .for_each(|(c, &x, &y)| *c = grid.cell_of(x, y));
         self.cell_start.clear();
         self.cell_start.resize(nc + 1, 0);
         for &c in &self.cell_of {
@@ -129,21 +136,29 @@ impl Particles {
         for c in 0..nc {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        let mut next = self.cell_start[..nc].to_vec();
-        self.perm.clear();
+        self.next.clear();
+        self.next.extend_from_slice(&self.cell_start[..nc]);
         self.perm.resize(n, 0);
         for (p, &c) in self.cell_of.iter().enumerate() {
-            self.perm[next[c]] = p;
-            next[c] += 1;
+            self.perm[self.next[c]] = p;
+            self.next[c] += 1;
         }
+        let perm = &self.perm;
         for arr in [&mut self.x, &mut self.y, &mut self.u, &mut self.v] {
-            self.scratch.clear();
-            self.scratch.extend(self.perm.iter().map(|&p| arr[p]));
+            self.scratch.resize(n, 0.0);
+            (&mut self.scratch, perm)
+                .into_par_iter()
+                .with_min_len(MIN)
+                .for_each(|(s, &p)| *s = arr[p]);
             std::mem::swap(arr, &mut self.scratch);
         }
-        self.ensure_affine();
-        self.scratch_c.clear();
-        self.scratch_c.extend(self.perm.iter().map(|&p| self.c[p]));
+        self.c.resize(n, [0.0; 4]);
+        self.scratch_c.resize(n, [0.0; 4]);
+        let c = &self.c;
+        (&mut self.scratch_c, perm)
+            .into_par_iter()
+            .with_min_len(MIN)
+            .for_each(|(s, &p)| *s = c[p]);
         std::mem::swap(&mut self.c, &mut self.scratch_c);
     }
 

@@ -191,8 +191,12 @@ impl ImplicitViscous {
         force: [f64; 2],
         dt: f64,
     ) -> Result<(), ImplicitError> {
-        self.u.solve(u, out_u, dt * nu, dt * force[0])?;
-        self.v.solve(v, out_v, dt * nu, dt * force[1])
+        // the two components are independent systems: solve them side by side
+        let (ru, rv) = rayon::join(
+            || self.u.solve(u, out_u, dt * nu, dt * force[0]),
+            || self.v.solve(v, out_v, dt * nu, dt * force[1]),
+        );
+        ru.and(rv)
     }
 }
 
