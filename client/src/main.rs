@@ -109,8 +109,31 @@ Exit codes:
   6    other errors: queue full, bad response, I/O
   130  interrupted (Ctrl-C); the job keeps running on the server";
 
+/// Local commands that only write to stdout/stderr and files: with the default SIGPIPE action
+/// they end quietly when the reader goes away (`mlemp-client run ... | head`) instead of
+/// panicking on a broken pipe. Commands that talk to a server keep Rust's ignored SIGPIPE (a
+/// closed socket is an error to report, not a signal).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at start-up, before any thread exists; SIG_DFL is a valid action.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Command::Run(_)
+            | Command::Bench(_)
+            | Command::InterpStudy(_)
+            | Command::Validate { .. }
+            | Command::Compare(_)
+            | Command::Plot(_)
+    ) {
+        restore_sigpipe();
+    }
     match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Bench(args) => bench::bench(&args),

@@ -54,7 +54,9 @@ fn time_steps(s: &Scene, warm: usize, steps: usize) -> (f64, [f64; 5], usize) {
 }
 
 fn main() {
-    println!("full step, cavity Re 100, 4 particles/cell, default schemes (grid_implicit, kernel P2G, bilinear G2P, apic, midpoint)");
+    println!(
+        "full step, cavity Re 100, 4 particles/cell, default schemes (grid_implicit, kernel P2G, bilinear G2P, apic, midpoint)"
+    );
     println!(
         "{:>5} {:>9} {:>9} {:>14} | {:>8} {:>8} {:>8} {:>8} {:>8}",
         "n",
