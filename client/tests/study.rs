@@ -208,7 +208,8 @@ fn product_and_zip_give_the_expected_variant_counts() {
                 {"path": ["grid.nx", "grid.ny"], "values": [8, 16, 32]},
                 {"path": "schemes.g2p", "values": ["bilinear", "divfree", "bicubic"]},
                 {"path": "particles.per_cell", "values": [1, 4, 9]}
-            ]
+            ],
+            "set": {"schemes.transfer": "flip"}
         })
     };
     assert_eq!(count(&three("product"), &[]), 27);
@@ -315,9 +316,10 @@ fn an_invalid_study_reports_every_error_with_its_pointer_and_runs_nothing() {
 #[test]
 fn the_shipped_studies_are_valid() {
     for (file, n) in [
-        ("cases/studies/cavity-re100.json", 18),
+        ("cases/studies/cavity-re100.json", 21),
+        ("cases/studies/cavity-re100-p2g.json", 12),
         ("cases/studies/cavity-re100-viscous.json", 6),
-        ("cases/studies/cavity-re1000.json", 12),
+        ("cases/studies/cavity-re1000.json", 10),
     ] {
         let o = bin()
             .args(["study", file, "--check", "--json"])

@@ -451,8 +451,9 @@ pub enum TransferScheme {
     Flip,
     /// Affine particle-in-cell: particles also carry the velocity gradient C_p of the grid field
     /// at their position; P2G transfers the affine field u_p + C_p (x_f - x_p), so an affine
-    /// velocity field survives P2G -> G2P exactly (needs `p2g: kernel`; C_p is the gradient of
-    /// the bilinear interpolant whichever `g2p` scheme gives u_p).
+    /// velocity field survives P2G -> G2P exactly (needs `p2g: kernel` and `g2p: bilinear`:
+    /// measured with C_p from the bilinear gradient under another G2P scheme's velocity, the
+    /// cavity Re 100 error grew 3-5x, e.g. mac_linear 32² 0.041 against bilinear's 0.012).
     /// The FLIP/PIC blend still applies to u_p (flip = 0 is pure APIC). Default: with
     /// `flip: 0` and the `midpoint` split it met every cavity, channel and step bar measured
     /// (README), reproduces linear (Couette) profiles exactly, and reaches a steady state
@@ -938,10 +939,13 @@ impl Scene {
         if !(self.schemes.flip.is_finite() && (0.0..=1.0).contains(&self.schemes.flip)) {
             e.push(err("/schemes/flip", "must be in [0, 1]", self.schemes.flip));
         }
-        if self.schemes.transfer == TransferScheme::Apic && self.schemes.p2g != P2gScheme::Kernel {
+        if self.schemes.transfer == TransferScheme::Apic
+            && (self.schemes.p2g != P2gScheme::Kernel || self.schemes.g2p != G2pScheme::Bilinear)
+        {
             e.push(err(
                 "/schemes/transfer",
-                "apic needs p2g: kernel (rbf_mq transfers point values only)",
+                "apic needs p2g: kernel and g2p: bilinear (its affine part is the bilinear \
+                 gradient); use transfer: flip with the other transfer schemes",
                 "apic",
             ));
         }
@@ -1230,6 +1234,12 @@ mod tests {
             Scene::from_json(r#"{"schemes": {"transfer": "apic", "p2g": "rbf_mq"}}"#).unwrap_err();
         assert_eq!(e.len(), 1, "{e:?}");
         assert_eq!(e[0].pointer, "/schemes/transfer");
+        let e =
+            Scene::from_json(r#"{"schemes": {"transfer": "apic", "g2p": "divfree"}}"#).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].pointer, "/schemes/transfer");
+        let ok = r#"{"schemes": {"transfer": "flip", "flip": 0.95, "g2p": "divfree"}}"#;
+        assert!(Scene::from_json(ok).unwrap().validate().is_empty());
         assert!(Scene::from_json(r#"{"schemes": {"pressure_split": "halfway"}}"#).is_err());
     }
 

@@ -536,7 +536,9 @@ fn rbf_mq_with_eps_to_zero_equals_the_bilinear_run() {
     // field difference (u, v, p): 3.9e-15 / 1.1e-14 / 1.2e-14 at eps = 0 (same formula, other
     // operation order), 2.3e-13 at +1e-14, 5.8e-14 at -1e-14, and 1.1e-5 (v) at -1e-6: linear in
     // eps with coefficient ~11, so the bilinear limit is reached continuously, without NaN.
-    let base = cavity(16, 2.0);
+    // (plain FLIP transfer: apic needs bilinear G2P)
+    let mut base = cavity(16, 2.0);
+    base.schemes.transfer = TransferScheme::Flip;
     let mut b = Simulation::new(&base).unwrap();
     assert_eq!(b.run(&mut mlemp_core::NoMonitor).status, Status::Succeeded);
     let fb = b.fields();
@@ -585,7 +587,7 @@ fn eps_beyond_the_series_radius_is_rejected_with_a_pointer() {
     // of sqrt(1 + 8 eps)); it rejects rather than clamps.
     for value in ["0.5", "-0.2", "0.12500001"] {
         let text = format!(
-            r#"{{"schemes": {{"g2p": "rbf_mq", "eps": {{"policy": "fixed", "value": {value}}}}}}}"#
+            r#"{{"schemes": {{"g2p": "rbf_mq", "transfer": "flip", "eps": {{"policy": "fixed", "value": {value}}}}}}}"#
         );
         let errs = Scene::from_json(&text).unwrap_err();
         assert_eq!(errs.len(), 1, "{errs:?}");
@@ -596,6 +598,7 @@ fn eps_beyond_the_series_radius_is_rejected_with_a_pointer() {
     // the radius itself is accepted and runs
     let mut s = cavity(8, 0.5);
     s.schemes.g2p = G2pScheme::RbfMq;
+    s.schemes.transfer = TransferScheme::Flip;
     s.schemes.eps = EpsSpec::Fixed { value: -0.125 };
     check(&s);
     s.schemes.eps = EpsSpec::Fixed { value: f64::NAN };

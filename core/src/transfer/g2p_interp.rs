@@ -779,9 +779,9 @@ impl<'a> Ctx<'a> {
 
 /// Update the particle velocities from the corrected grid field `new` and the increment
 /// `delta` (= new - field before the viscous/pressure update) with scheme `scheme`, blend
-/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`) also sets the particles' affine
-/// parts to the gradient of the bilinear interpolant of `new` (whatever `scheme` gives the
-/// velocity); `carried` (pressure split `midpoint`) is added after the blend, odd beyond walls.
+/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`; scene validation allows it with
+/// `bilinear` only) also sets the particles' affine parts to the gradient of the bilinear
+/// interpolant of `new`; `carried` (pressure split `midpoint`) is added after the blend, odd beyond walls.
 /// Returns the stencil/fallback counts.
 #[allow(clippy::too_many_arguments)]
 pub fn g2p(
