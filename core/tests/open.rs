@@ -199,8 +199,28 @@ fn channel_re100_development_length_and_outlet() {
 }
 
 #[test]
+#[ignore = "minutes: channel Re 200 at ny = 80"]
+fn channel_re200_development_length_and_outlet() {
+    // measured L/H (Durst 8.92): 10.60 / 9.45 / 9.22 at 360x20 / 720x40 / 1440x80 (+19%, +5.9%,
+    // +3.4%), outlet centre 1.4906 / 1.4954 / 1.4966 U_mean; 1440x80: steady at t = 14, 1681
+    // steps, 350 CPU s
+    let (m, _) = run(&case(
+        "channel-re200",
+        &["grid.nx=1440", "grid.ny=80", "stop.t_end=40"],
+    ));
+    let l = m["development_length_over_h"];
+    let d = m["development_length_durst_over_h"];
+    let c = m["outlet_centre_over_umean"];
+    println!("channel Re 200 1440x80: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}");
+    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
+    assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
+}
+
+#[test]
 #[ignore = "minutes: step Re 389"]
 fn step_re389_reattaches_near_the_2d_references() {
+    // measured: 544x33 (the case) x1/S = 7.862 (-1.7%), steady at t = 126, 3036 steps, 84 CPU s;
+    // 1088x66 7.663 (-4.2%) at its steady stop (t = 100, 4825 steps, 576 CPU s)
     let (m, _) = run(&case("step-re389", &[]));
     let x1 = m["reattachment_x_over_s"];
     let r = m["reattachment_ref_x_over_s"];
