@@ -318,6 +318,7 @@ fn the_shipped_studies_are_valid() {
     for (file, n) in [
         ("cases/studies/cavity-re100.json", 21),
         ("cases/studies/cavity-re100-p2g.json", 12),
+        ("cases/studies/cavity-re100-ppc.json", 9),
         ("cases/studies/cavity-re100-viscous.json", 6),
         ("cases/studies/cavity-re1000.json", 10),
     ] {
