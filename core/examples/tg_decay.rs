@@ -23,6 +23,7 @@ fn main() {
                        "left": {"type": "periodic"}, "right": {"type": "periodic"}},
         "grid": {"nx": n, "ny": n},
         "particles": {"per_cell": 4},
+        "initial": {"vortex": {"kind": "taylor_green", "amplitude": amp, "half_waves": [2, 2]}},
         "time": {"cfl": cfl},
         "stop": {"t_end": t_end}
     });
@@ -30,38 +31,8 @@ fn main() {
         apply_override(&mut value, s).unwrap();
     }
     let scene = Scene::from_value(&value).unwrap();
-    let sim = Simulation::new(&scene).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     let k = 2.0 * PI;
-    let fu = |x: f64, y: f64| amp * (k * x).sin() * (k * y).cos();
-    let fv = |x: f64, y: f64| -amp * (k * x).cos() * (k * y).sin();
-    let mut cp = sim.checkpoint();
-    let g = sim.grid().clone();
-    for j in 0..g.ny {
-        for i in 0..g.nux {
-            cp.u[j * g.nux + i] = fu(i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
-        }
-    }
-    for j in 0..g.nvy {
-        for i in 0..g.nx {
-            cp.v[j * g.nx + i] = fv((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
-        }
-    }
-    let p = &mut cp.particles;
-    p.ensure_affine();
-    for q in 0..p.x.len() {
-        let (x, y) = (p.x[q], p.y[q]);
-        p.u[q] = fu(x, y);
-        p.v[q] = fv(x, y);
-        let (s, c) = ((k * x).sin_cos(), (k * y).sin_cos());
-        // [du/dx, du/dy, dv/dx, dv/dy]
-        p.c[q] = [
-            amp * k * s.1 * c.1,
-            -amp * k * s.0 * c.0,
-            amp * k * s.0 * c.0,
-            -amp * k * s.1 * c.1,
-        ];
-    }
-    let mut sim = Simulation::restore(&cp).unwrap();
     let t0 = std::time::Instant::now();
     let mut rec: Vec<(f64, f64)> = Vec::new();
     while sim.clock().time < t_end - 1e-12 {

@@ -297,6 +297,16 @@ fn one_one() -> [u32; 2] {
     [1, 1]
 }
 
+/// Wavenumbers `[kx, ky]` (1/L) of a Taylor-Green mode with `half_waves` across a `width` x
+/// `height` domain, and `[sin kx x, cos kx x, sin ky y, cos ky y]`.
+fn tg_phase(half_waves: [u32; 2], x: f64, y: f64, width: f64, height: f64) -> ([f64; 2], [f64; 4]) {
+    let kx = half_waves[0] as f64 * std::f64::consts::PI / width;
+    let ky = half_waves[1] as f64 * std::f64::consts::PI / height;
+    let (sx, cx) = (kx * x).sin_cos();
+    let (sy, cy) = (ky * y).sin_cos();
+    ([kx, ky], [sx, cx, sy, cy])
+}
+
 impl Initial {
     /// The initial velocity at `(x, y)` (L) in a `width` x `height` domain, L/T.
     pub fn velocity_at(&self, x: f64, y: f64, width: f64, height: f64) -> [f64; 2] {
@@ -306,13 +316,31 @@ impl Initial {
                 amplitude,
                 half_waves,
             }) => {
-                let kx = half_waves[0] as f64 * std::f64::consts::PI / width;
-                let ky = half_waves[1] as f64 * std::f64::consts::PI / height;
-                let (sx, cx) = (kx * x).sin_cos();
-                let (sy, cy) = (ky * y).sin_cos();
+                let ([kx, ky], [sx, cx, sy, cy]) = tg_phase(half_waves, x, y, width, height);
                 [
                     self.velocity[0] + amplitude * sx * cy,
                     self.velocity[1] - amplitude * (kx / ky) * cx * sy,
+                ]
+            }
+        }
+    }
+
+    /// The gradient `[du/dx, du/dy, dv/dx, dv/dy]` (1/T) of [`Initial::velocity_at`]: the
+    /// particles' initial affine part under `transfer: apic`.
+    pub fn velocity_gradient_at(&self, x: f64, y: f64, width: f64, height: f64) -> [f64; 4] {
+        match self.vortex {
+            None => [0.0; 4],
+            Some(Vortex::TaylorGreen {
+                amplitude,
+                half_waves,
+            }) => {
+                let ([kx, ky], [sx, cx, sy, cy]) = tg_phase(half_waves, x, y, width, height);
+                let a = amplitude;
+                [
+                    a * kx * cx * cy,
+                    -a * ky * sx * sy,
+                    a * (kx * kx / ky) * sx * sy,
+                    -a * kx * cx * cy,
                 ]
             }
         }
@@ -1329,6 +1357,7 @@ mod tests {
         let mut v = serde_json::json!({"grid": {"nx": 64}});
         apply_override(&mut v, "grid.nx=32").unwrap();
         apply_override(&mut v, "schemes.g2p=bicubic").unwrap();
+        apply_override(&mut v, "schemes.transfer=flip").unwrap();
         apply_override(
             &mut v,
             "boundaries.top={\"type\":\"wall\",\"velocity\":[2,0]}",

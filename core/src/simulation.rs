@@ -194,8 +194,13 @@ impl Simulation {
         let init = scene.initial;
         let (w, h) = (grid.width, grid.height);
         if init.vortex.is_some() {
+            parts.ensure_affine();
             for p in 0..parts.len() {
-                [parts.u[p], parts.v[p]] = init.velocity_at(parts.x[p], parts.y[p], w, h);
+                let (x, y) = (parts.x[p], parts.y[p]);
+                [parts.u[p], parts.v[p]] = init.velocity_at(x, y, w, h);
+                if scene.schemes.transfer == crate::scene::TransferScheme::Apic {
+                    parts.c[p] = init.velocity_gradient_at(x, y, w, h);
+                }
             }
         }
         parts.sort_by_cell(&grid);

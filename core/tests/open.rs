@@ -211,7 +211,9 @@ fn channel_re200_development_length_and_outlet() {
     let l = m["development_length_over_h"];
     let d = m["development_length_durst_over_h"];
     let c = m["outlet_centre_over_umean"];
-    println!("channel Re 200 1440x80: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}");
+    println!(
+        "channel Re 200 1440x80: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}"
+    );
     assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
     assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
 }

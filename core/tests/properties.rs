@@ -191,55 +191,26 @@ fn every_shipped_case_validates_and_runs_ten_steps() {
 }
 
 /// Taylor-Green vortex u = A sin(kx) cos(ky), v = -A cos(kx) sin(ky), k = 2 pi, in a periodic
-/// unit box (no walls), set on the grid and on the particles (with the exact gradient as the
-/// affine part); returns nu_eff / nu from the kinetic-energy decay KE ~ exp(-4 nu k^2 t).
+/// unit box (no walls; `initial.vortex`, which also gives apic particles the exact gradient as
+/// their affine part); returns nu_eff / nu from the kinetic-energy decay KE ~ exp(-4 nu k^2 t).
 fn taylor_green_nu_ratio(n: usize, overrides: &[&str]) -> f64 {
     use std::f64::consts::PI;
     let nu = 0.0025;
-    let amp = 0.5;
+    let k = 2.0 * PI;
     let mut value = serde_json::json!({
         "fluid": {"density": 1.0, "viscosity": nu},
         "boundaries": {"top": {"type": "periodic"}, "bottom": {"type": "periodic"},
                        "left": {"type": "periodic"}, "right": {"type": "periodic"}},
         "grid": {"nx": n, "ny": n},
-        "time": {"cfl": 1.0},
+        "initial": {"vortex": {"kind": "taylor_green", "amplitude": 0.5, "half_waves": [2, 2]}},
+        "time": {"dt": 1.0 / n as f64},
         "stop": {"t_end": 1.0}
     });
     for o in overrides {
         apply_override(&mut value, o).unwrap();
     }
     let scene = Scene::from_value(&value).unwrap();
-    let sim = Simulation::new(&scene).unwrap();
-    let k = 2.0 * PI;
-    let fu = |x: f64, y: f64| amp * (k * x).sin() * (k * y).cos();
-    let fv = |x: f64, y: f64| -amp * (k * x).cos() * (k * y).sin();
-    let g = sim.grid().clone();
-    let mut cp = sim.checkpoint();
-    for j in 0..g.ny {
-        for i in 0..g.nux {
-            cp.u[j * g.nux + i] = fu(i as f64 * g.dx, (j as f64 + 0.5) * g.dy);
-        }
-    }
-    for j in 0..g.nvy {
-        for i in 0..g.nx {
-            cp.v[j * g.nx + i] = fv((i as f64 + 0.5) * g.dx, j as f64 * g.dy);
-        }
-    }
-    let p = &mut cp.particles;
-    p.ensure_affine();
-    for q in 0..p.x.len() {
-        let (x, y) = (p.x[q], p.y[q]);
-        let ((sx, cx), (sy, cy)) = ((k * x).sin_cos(), (k * y).sin_cos());
-        p.u[q] = fu(x, y);
-        p.v[q] = fv(x, y);
-        p.c[q] = [
-            amp * k * cx * cy,
-            -amp * k * sx * sy,
-            amp * k * sx * sy,
-            -amp * k * cx * cy,
-        ];
-    }
-    let mut sim = Simulation::restore(&cp).unwrap();
+    let mut sim = Simulation::new(&scene).unwrap();
     let mut rec = Vec::new();
     while sim.clock().time < 1.0 - 1e-12 {
         let d = sim.advance().unwrap();
@@ -257,7 +228,7 @@ fn taylor_green_nu_ratio(n: usize, overrides: &[&str]) -> f64 {
 
 #[test]
 fn midpoint_pressure_split_removes_the_projection_dissipation() {
-    // measured at 32^2, CFL 1: apic + end 1.27, apic + midpoint 0.99
+    // measured at 32^2, dt = h (CFL 0.5 at A = 0.5): apic + end 1.27, apic + midpoint 0.99
     let apic = ["schemes.transfer=apic", "schemes.flip=0"];
     let end = taylor_green_nu_ratio(32, &[apic[0], apic[1], "schemes.pressure_split=end"]);
     let mid = taylor_green_nu_ratio(32, &[apic[0], apic[1], "schemes.pressure_split=midpoint"]);

@@ -391,10 +391,11 @@ fn inviscid_closed_box_energy_does_not_grow() {
     // nu = 0, walls at rest, u = sin(pi x) cos(pi y), v = -cos(pi x) sin(pi y) (zero normal
     // velocity on every wall): a steady Euler solution with E = rho A^2 W H / 4 = 0.25. Nothing
     // supplies energy, so neither the grid nor the particle energy may rise above its start.
-    // Measured at 32^2, default schemes (apic, flip 0, midpoint), t = 2 (136 steps): the
-    // first transfer (kernel P2G) leaves the grid 0.942 E0 and the particles 0.91 E0; after that
-    // neither rises in any step, and E(t = 2) = 0.940 E0 grid, 0.906 E0 particles. (The plain
-    // FLIP 0.95 / `end` scheme lost 42 % by t = 2: E = 0.58 E0, its projection dissipation.)
+    // Measured at 32^2, default schemes (apic, flip 0, midpoint; exact initial affine part),
+    // t = 2 (138 steps): the first transfer (kernel P2G) leaves the grid 0.949 E0 and the
+    // particles 0.917 E0; after that neither rises in any step, and E(t = 2) = 0.946 E0 grid,
+    // 0.910 E0 particles. (The plain FLIP 0.95 / `end` scheme lost 42 % by t = 2: E = 0.58 E0,
+    // its projection dissipation.)
     let s = taylor_green_box(32, 2.0);
     let (grid, parts) = energies(&s);
     let e0 = 0.25;
@@ -838,10 +839,14 @@ fn long_run_stays_bounded() {
 
 #[test]
 fn periodic_taylor_green_default_schemes_decay_at_the_analytic_rate() {
-    // The defaults (apic, flip 0, midpoint split): no projection dissipation and no PIC
-    // smoothing, so what is left is the grid's second-order truncation. Measured (cfl 0.5):
-    // decay-rate error +0.20 % / -0.93 % / -0.56 % at 16^2 / 32^2 / 64^2, velocity error
-    // 5.6 % / 0.85 % / 0.07 % (observed order 2.7, 3.6).
+    // The defaults (apic, flip 0, midpoint split; the particles start with the exact velocity
+    // gradient as their affine part): no projection dissipation and no PIC smoothing. Measured
+    // (cfl 0.5): decay-rate error +0.42 % / -1.00 % / -0.57 % at 16^2 / 32^2 / 64^2, velocity error
+    // at t = 1 0.84 % / 0.83 % / 0.43 %. What is left is the time discretisation (fixed CFL, so
+    // dt ~ h): the backward-Euler viscous step under-damps by about dt nu k^2 / 2 (0.3 % at 64^2),
+    // and -0.57 % in the rate is the 0.45 % amplitude excess at t = 1. (With the affine part
+    // starting at zero the first transfer smeared the mode by 5.6 % at 16^2, which at 64^2
+    // happened to cancel the under-damping: 0.07 %.)
     let ns = [16, 32, 64];
     let r: Vec<(f64, f64)> = ns
         .iter()
@@ -850,11 +855,10 @@ fn periodic_taylor_green_default_schemes_decay_at_the_analytic_rate() {
     for (n, (re, ue)) in ns.iter().zip(&r) {
         println!("periodic TG {n}^2 (defaults): decay-rate error {re:+.4}, velocity error {ue:.4}");
     }
-    for w in r.windows(2) {
-        let order_u = (w[0].1 / w[1].1).log2();
-        println!("  observed velocity order {order_u:.2}");
-        assert!(order_u > 1.5, "velocity order {order_u}");
-    }
-    assert!(r[1..].iter().all(|&(re, _)| re.abs() < 0.015), "{r:?}");
-    assert!(r[2].1 < 0.01, "64^2 velocity error {}", r[2].1);
+    assert!(r.iter().all(|&(re, _)| re.abs() < 0.015), "{r:?}");
+    assert!(r.iter().all(|&(_, ue)| ue < 0.01), "{r:?}");
+    // an order of magnitude better than the plain FLIP transfer at every resolution (its
+    // velocity errors: 18 % / 10 % / 5.3 %)
+    let plain = periodic_taylor_green(32, true);
+    assert!(r[1].1 < 0.1 * plain.1, "{} vs plain {}", r[1].1, plain.1);
 }
