@@ -3,7 +3,7 @@
 //! the baseline transfers and each G2P scheme at 64², with the fitted growth exponent.
 //! Medians over repeated steps (timings on a shared machine are noisy).
 
-use mlemp_core::scene::{Boundary, G2pScheme};
+use mlemp_core::scene::{Boundary, G2pScheme, P2gScheme, TransferScheme};
 use mlemp_core::{Scene, Simulation};
 use std::time::Instant;
 
@@ -94,8 +94,14 @@ fn main() {
     });
     println!("cost per step grows as N^{:.3} (N = cells)", sxy / sxx);
 
-    println!("\nG2P schemes at 64² (ms per step; g2p phase)");
-    let base = time_steps(&cavity(64), 5, 30);
+    // apic needs bilinear G2P: the scheme comparison runs the plain FLIP transfer throughout
+    println!("\nG2P schemes at 64², transfer flip 0.95 (ms per step; g2p phase)");
+    let flip = |mut s: Scene| {
+        s.schemes.transfer = TransferScheme::Flip;
+        s.schemes.flip = 0.95;
+        s
+    };
+    let base = time_steps(&flip(cavity(64)), 5, 30);
     for g in [
         G2pScheme::Bilinear,
         G2pScheme::MacLinear,
@@ -105,7 +111,7 @@ fn main() {
         G2pScheme::Bicubic,
         G2pScheme::Divfree,
     ] {
-        let mut s = cavity(64);
+        let mut s = flip(cavity(64));
         s.schemes.g2p = g;
         let (ms, p, _) = time_steps(&s, 5, 30);
         println!(
@@ -115,4 +121,14 @@ fn main() {
             p[3]
         );
     }
+    let mut s = flip(cavity(64));
+    s.schemes.p2g = P2gScheme::RbfMq;
+    let (ms, p, _) = time_steps(&s, 5, 30);
+    println!(
+        "{:>14}: {ms:8.3} ms/step ({:.2}x baseline), p2g {:.3} ms (kernel {:.3} ms)",
+        "P2G RbfMq",
+        ms / base.0,
+        p[1],
+        base.1[1]
+    );
 }
