@@ -180,22 +180,26 @@ fn injection_keeps_the_inlet_cells_filled() {
     assert!(count.iter().all(|&c| (2..=8).contains(&c)), "{count:?}");
 }
 
+/// Developing channel `name` on `nx` x `ny`: development length within 5% of Durst's
+/// correlation and the outlet centre velocity within 1% of 1.5 U_mean.
+fn channel_development(name: &str, nx: usize, ny: usize) {
+    let (gx, gy) = (format!("grid.nx={nx}"), format!("grid.ny={ny}"));
+    let (m, _) = run(&case(name, &[&gx, &gy, "stop.t_end=40"]));
+    let l = m["development_length_over_h"];
+    let d = m["development_length_durst_over_h"];
+    let c = m["outlet_centre_over_umean"];
+    println!("{name} {nx}x{ny}: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}");
+    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
+    assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
+}
+
 #[test]
 #[ignore = "minutes: channel Re 100 at ny = 80"]
 fn channel_re100_development_length_and_outlet() {
     // measured L/H (Durst 4.54): 5.46 / 4.86 / 4.73 at 200x20 / 400x40 / 800x80 (+20%, +6.9%,
     // +4.1%; Richardson limit about +3.4%), outlet centre 1.4934 / 1.4980 / 1.4991 U_mean;
     // 800x80: steady at t = 10, 1201 steps, 131 CPU s
-    let (m, _) = run(&case(
-        "channel-re100",
-        &["grid.nx=800", "grid.ny=80", "stop.t_end=30"],
-    ));
-    let l = m["development_length_over_h"];
-    let d = m["development_length_durst_over_h"];
-    let c = m["outlet_centre_over_umean"];
-    println!("channel Re 100 400x40: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}");
-    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
-    assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
+    channel_development("channel-re100", 800, 80);
 }
 
 #[test]
@@ -204,18 +208,7 @@ fn channel_re200_development_length_and_outlet() {
     // measured L/H (Durst 8.92): 10.60 / 9.45 / 9.22 at 360x20 / 720x40 / 1440x80 (+19%, +5.9%,
     // +3.4%), outlet centre 1.4906 / 1.4954 / 1.4966 U_mean; 1440x80: steady at t = 14, 1681
     // steps, 350 CPU s
-    let (m, _) = run(&case(
-        "channel-re200",
-        &["grid.nx=1440", "grid.ny=80", "stop.t_end=40"],
-    ));
-    let l = m["development_length_over_h"];
-    let d = m["development_length_durst_over_h"];
-    let c = m["outlet_centre_over_umean"];
-    println!(
-        "channel Re 200 1440x80: L/H = {l:.3} (Durst {d:.3}), outlet centre / U_mean = {c:.4}"
-    );
-    assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
-    assert!((l - d).abs() / d <= 0.05, "development length {l} vs {d}");
+    channel_development("channel-re200", 1440, 80);
 }
 
 #[test]
