@@ -2077,7 +2077,7 @@ mod tests {
     }
 
     fn base() -> Value {
-        json!({"grid": {"nx": 8, "ny": 8}, "stop": {"t_end": 0.1}, "schemes": {"transfer": "flip"}})
+        json!({"grid": {"nx": 8, "ny": 8}, "stop": {"t_end": 0.1}, "schemes": {"transfer": "flip", "pressure_split": "end"}})
     }
 
     #[test]

@@ -967,6 +967,17 @@ impl Scene {
         if !(self.schemes.flip.is_finite() && (0.0..=1.0).contains(&self.schemes.flip)) {
             e.push(err("/schemes/flip", "must be in [0, 1]", self.schemes.flip));
         }
+        if self.schemes.viscous == ViscousScheme::Mps
+            && (self.schemes.transfer != TransferScheme::Flip
+                || self.schemes.pressure_split != PressureSplit::End)
+        {
+            e.push(err(
+                "/schemes/viscous",
+                "mps is validated with transfer: flip and pressure_split: end only (cavity Re \
+                 100 64²: 0.019 / 0.022 against Ghia; with apic + midpoint 0.027 / 0.113)",
+                "mps",
+            ));
+        }
         if self.schemes.transfer == TransferScheme::Apic
             && (self.schemes.p2g != P2gScheme::Kernel || self.schemes.g2p != G2pScheme::Bilinear)
         {
@@ -1267,6 +1278,11 @@ mod tests {
         assert_eq!(e.len(), 1, "{e:?}");
         assert_eq!(e[0].pointer, "/schemes/transfer");
         let ok = r#"{"schemes": {"transfer": "flip", "flip": 0.95, "g2p": "divfree"}}"#;
+        assert!(Scene::from_json(ok).unwrap().validate().is_empty());
+        let e = Scene::from_json(r#"{"schemes": {"viscous": "mps"}}"#).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].pointer, "/schemes/viscous");
+        let ok = r#"{"schemes": {"viscous": "mps", "transfer": "flip", "pressure_split": "end"}}"#;
         assert!(Scene::from_json(ok).unwrap().validate().is_empty());
         assert!(Scene::from_json(r#"{"schemes": {"pressure_split": "halfway"}}"#).is_err());
     }
