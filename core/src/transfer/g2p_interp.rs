@@ -779,9 +779,9 @@ impl<'a> Ctx<'a> {
 
 /// Update the particle velocities from the corrected grid field `new` and the increment
 /// `delta` (= new - field before the viscous/pressure update) with scheme `scheme`, blend
-/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`; scene validation allows it with
-/// `bilinear` only) also sets the particles' affine parts to the gradient of the bilinear
-/// interpolant of `new`; `carried` (pressure split `midpoint`) is added after the blend, odd beyond walls.
+/// `flip` in [0, 1] (module docs); `affine` (transfer `apic`, which scene validation allows with
+/// `bilinear` only) also sets the particles' affine parts there; `carried` (pressure split
+/// `midpoint`) is added after the blend, odd beyond walls.
 /// Returns the stencil/fallback counts.
 #[allow(clippy::too_many_arguments)]
 pub fn g2p(
@@ -802,23 +802,16 @@ pub fn g2p(
     let ctx = Ctx::new(grid, new, delta, scheme, eps);
     let pic = 1.0 - flip;
     let with_delta = flip > 0.0;
-    parts.ensure_affine();
-    let Particles { x, y, u, v, c, .. } = parts;
+    let Particles { x, y, u, v, .. } = parts;
     (
         x.par_iter(),
         y.par_iter(),
         u.par_iter_mut(),
         v.par_iter_mut(),
-        c.par_iter_mut(),
     )
         .into_par_iter()
         .with_min_len(1024)
-        .map(|(&x, &y, u, v, c)| {
-            if affine {
-                let gu = grid.eval_u_grad(&grid.u_stencil(x, y), new.u, Ghost::Mirror);
-                let gv = grid.eval_v_grad(&grid.v_stencil(x, y), new.v, Ghost::Mirror);
-                *c = [gu[1], gu[2], gv[1], gv[2]];
-            }
+        .map(|(&x, &y, u, v)| {
             let (n, d, info) = ctx.sample(x, y, with_delta);
             let mut nu = pic * n[0];
             let mut nv = pic * n[1];

@@ -167,67 +167,24 @@ pub fn p2g(
                 (floor(fy).max(0.0) as usize).min(ny - 1),
             );
             let (ox, oy) = (fx - ci as f64, fy - cj as f64);
-            if oy < 0.5 {
-                if let Some((val, odd)) = image(ci, cj, 0, -1, pu) {
-                    splat(
-                        su,
-                        wu,
-                        fx,
-                        2.0 * cj as f64 - fy - 0.5,
-                        val,
-                        mirror(gu, odd),
-                        nux,
-                        px,
-                        ny,
-                        py,
-                        uidx,
-                    );
-                }
-            } else if let Some((val, odd)) = image(ci, cj, 0, 1, pu) {
-                splat(
-                    su,
-                    wu,
-                    fx,
-                    2.0 * (cj + 1) as f64 - fy - 0.5,
-                    val,
-                    mirror(gu, odd),
-                    nux,
-                    px,
-                    ny,
-                    py,
-                    uidx,
-                );
+            // the image across the nearer horizontal (u) and vertical (v) cell edge
+            let (dj, fb) = if oy < 0.5 {
+                (-1, 2.0 * cj as f64 - fy - 0.5)
+            } else {
+                (1, 2.0 * (cj + 1) as f64 - fy - 0.5)
+            };
+            if let Some((val, odd)) = image(ci, cj, 0, dj, pu) {
+                let g = mirror(gu, odd);
+                splat(su, wu, fx, fb, val, g, nux, px, ny, py, uidx);
             }
-            if ox < 0.5 {
-                if let Some((val, odd)) = image(ci, cj, -1, 0, pv) {
-                    splat(
-                        sv,
-                        wv,
-                        fy,
-                        2.0 * ci as f64 - fx - 0.5,
-                        val,
-                        mirror(gv, odd),
-                        nvy,
-                        py,
-                        nx,
-                        px,
-                        vidx,
-                    );
-                }
-            } else if let Some((val, odd)) = image(ci, cj, 1, 0, pv) {
-                splat(
-                    sv,
-                    wv,
-                    fy,
-                    2.0 * (ci + 1) as f64 - fx - 0.5,
-                    val,
-                    mirror(gv, odd),
-                    nvy,
-                    py,
-                    nx,
-                    px,
-                    vidx,
-                );
+            let (di, fb) = if ox < 0.5 {
+                (-1, 2.0 * ci as f64 - fx - 0.5)
+            } else {
+                (1, 2.0 * (ci + 1) as f64 - fx - 0.5)
+            };
+            if let Some((val, odd)) = image(ci, cj, di, 0, pv) {
+                let g = mirror(gv, odd);
+                splat(sv, wv, fy, fb, val, g, nvy, py, nx, px, vidx);
             }
         }
     });
