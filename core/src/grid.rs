@@ -74,6 +74,57 @@ pub enum Ghost {
     Odd,
 }
 
+/// A face-field pair with its ghost values laid around it (one node on every side), for
+/// branch-free bilinear sampling: u-faces `(ny + 2) x (nux + 2)`, v-faces `(nvy + 2) x (nx + 2)`,
+/// row-major, logical node (i, j) at `(j + 1) * stride + i + 1`. Ghost rows and columns hold
+/// what [`MacGrid::eval_u`] / [`MacGrid::eval_v`] would use there (wrapped when periodic), so a
+/// [`PadStencil`] gives the same value to the last bit.
+#[derive(Debug, Clone, Default)]
+pub struct Padded {
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+}
+
+/// A bilinear stencil on a [`Padded`] field: the lower-left node `k` and the weights along x
+/// and y (the same for u and v grids: +1 steps in x, + stride in y).
+#[derive(Debug, Clone, Copy)]
+pub struct PadStencil {
+    pub k: usize,
+    pub tx: f64,
+    pub ty: f64,
+}
+
+impl PadStencil {
+    /// The bilinear value.
+    #[inline]
+    pub fn eval(&self, p: &[f64], stride: usize) -> f64 {
+        let (r0, r1) = (
+            &p[self.k..self.k + 2],
+            &p[self.k + stride..self.k + stride + 2],
+        );
+        let a = r0[0] * (1.0 - self.tx) + r0[1] * self.tx;
+        let b = r1[0] * (1.0 - self.tx) + r1[1] * self.tx;
+        a * (1.0 - self.ty) + b * self.ty
+    }
+
+    /// Value and gradient `[f, df/dx, df/dy]` of the bilinear interpolant.
+    #[inline]
+    pub fn eval_grad(&self, p: &[f64], stride: usize, dx: f64, dy: f64) -> [f64; 3] {
+        let (r0, r1) = (
+            &p[self.k..self.k + 2],
+            &p[self.k + stride..self.k + stride + 2],
+        );
+        let (a0, a1, b0, b1) = (r0[0], r0[1], r1[0], r1[1]);
+        let a = a0 * (1.0 - self.tx) + a1 * self.tx;
+        let b = b0 * (1.0 - self.tx) + b1 * self.tx;
+        [
+            a * (1.0 - self.ty) + b * self.ty,
+            ((a1 - a0) * (1.0 - self.ty) + (b1 - b0) * self.ty) / dx,
+            (b - a) / dy,
+        ]
+    }
+}
+
 /// A bilinear stencil on one face grid: nodes `a0, a1` with weight `ta` along the face's own
 /// axis (never a ghost), and the first node `b0` (may be a ghost: -1 or n) with weight `tb`
 /// across it.
@@ -651,6 +702,89 @@ impl MacGrid {
         j * self.nx + i
     }
 
+    /// Row stride of the padded u-face field.
+    #[inline]
+    pub fn u_pad_stride(&self) -> usize {
+        self.nux + 2
+    }
+
+    /// Row stride of the padded v-face field.
+    #[inline]
+    pub fn v_pad_stride(&self) -> usize {
+        self.nx + 2
+    }
+
+    /// Lay `u`, `v` and their `ghost` values into `out` (see [`Padded`]).
+    pub fn pad(&self, u: &[f64], v: &[f64], ghost: Ghost, out: &mut Padded) {
+        use rayon::prelude::*;
+        let (su, sv) = (self.u_pad_stride(), self.v_pad_stride());
+        out.u.resize(su * (self.ny + 2), 0.0);
+        out.v.resize(sv * (self.nvy + 2), 0.0);
+        let (nux, nvy) = (self.nux as isize, self.nvy as isize);
+        let (px, py) = (self.periodic_x(), self.periodic_y());
+        out.u
+            .par_chunks_mut(su)
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(r, row)| {
+                let j = r as isize - 1;
+                for (c, o) in row.iter_mut().enumerate() {
+                    let i = c as isize - 1;
+                    let i = if px {
+                        i.rem_euclid(nux)
+                    } else {
+                        i.clamp(0, nux - 1)
+                    };
+                    *o = self.u_row_value(u, i as usize, j, ghost);
+                }
+            });
+        out.v
+            .par_chunks_mut(sv)
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(r, row)| {
+                let j = r as isize - 1;
+                let j = if py {
+                    j.rem_euclid(nvy)
+                } else {
+                    j.clamp(0, nvy - 1)
+                } as usize;
+                for (c, o) in row.iter_mut().enumerate() {
+                    *o = self.v_col_value(v, c as isize - 1, j, ghost);
+                }
+            });
+    }
+
+    /// The bilinear stencil of the padded u-grid at (x, y): the nodes and weights of
+    /// [`MacGrid::u_stencil`].
+    #[inline]
+    pub fn u_pad_stencil(&self, x: f64, y: f64) -> PadStencil {
+        let (i0, _, tx) = self.axis_nodes(x / self.dx, self.nx, self.periodic_x(), true);
+        let fy = y / self.dy - 0.5;
+        let jf = floor(fy);
+        let j0 = (jf as isize).clamp(-1, self.ny as isize - 1);
+        PadStencil {
+            k: (j0 + 1) as usize * self.u_pad_stride() + i0 + 1,
+            tx,
+            ty: fy - jf,
+        }
+    }
+
+    /// The bilinear stencil of the padded v-grid at (x, y): the nodes and weights of
+    /// [`MacGrid::v_stencil`].
+    #[inline]
+    pub fn v_pad_stencil(&self, x: f64, y: f64) -> PadStencil {
+        let (j0, _, ty) = self.axis_nodes(y / self.dy, self.ny, self.periodic_y(), true);
+        let fx = x / self.dx - 0.5;
+        let if_ = floor(fx);
+        let i0 = (if_ as isize).clamp(-1, self.nx as isize - 1);
+        PadStencil {
+            k: (j0 + 1) * self.v_pad_stride() + (i0 + 1) as usize,
+            tx: fx - if_,
+            ty,
+        }
+    }
+
     /// Bilinear sample of the u-face field at (x, y), with `ghost` rows beyond bottom/top walls.
     #[inline]
     pub fn sample_u(&self, u: &[f64], x: f64, y: f64, ghost: Ghost) -> f64 {
@@ -850,6 +984,65 @@ impl MacGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn padded_stencils_reproduce_the_boundary_aware_ones_bit_for_bit() {
+        use crate::particles::SplitMix64;
+        let mut scenes = Vec::new();
+        let mut s = Scene::default();
+        s.grid.nx = 9;
+        s.grid.ny = 7;
+        s.boundaries.top = Boundary::Wall {
+            velocity: [0.7, 0.0],
+        };
+        s.boundaries.left = Boundary::Wall {
+            velocity: [0.0, -0.3],
+        };
+        scenes.push(s.clone());
+        s.boundaries.left = Boundary::Periodic;
+        s.boundaries.right = Boundary::Periodic;
+        scenes.push(s.clone());
+        s.boundaries.top = Boundary::Periodic;
+        s.boundaries.bottom = Boundary::Periodic;
+        scenes.push(s.clone());
+        let mut s = Scene::default();
+        s.grid.nx = 10;
+        s.grid.ny = 6;
+        s.boundaries.right = Boundary::Outflow;
+        s.boundaries.top = Boundary::Outflow;
+        scenes.push(s);
+        let mut r = SplitMix64(3);
+        for sc in &scenes {
+            let g = MacGrid::from_scene(sc).unwrap();
+            let u: Vec<f64> = (0..g.n_u()).map(|_| r.next_f64() - 0.5).collect();
+            let v: Vec<f64> = (0..g.n_v()).map(|_| r.next_f64() - 0.5).collect();
+            for ghost in [Ghost::Mirror, Ghost::Copy, Ghost::Odd] {
+                let mut pad = Padded::default();
+                g.pad(&u, &v, ghost, &mut pad);
+                let mut pts = vec![(0.0, 0.0), (g.width, g.height), (g.width, 0.0)];
+                pts.extend((0..500).map(|_| (g.width * r.next_f64(), g.height * r.next_f64())));
+                for (x, y) in pts {
+                    let (su, sv) = (g.u_stencil(x, y), g.v_stencil(x, y));
+                    let (pu, pv) = (g.u_pad_stencil(x, y), g.v_pad_stencil(x, y));
+                    let gu = g.eval_u_grad(&su, &u, ghost);
+                    let gv = g.eval_v_grad(&sv, &v, ghost);
+                    let (dx, dy) = (g.dx, g.dy);
+                    assert_eq!(
+                        gu,
+                        pu.eval_grad(&pad.u, g.u_pad_stride(), dx, dy),
+                        "{x} {y}"
+                    );
+                    assert_eq!(
+                        gv,
+                        pv.eval_grad(&pad.v, g.v_pad_stride(), dx, dy),
+                        "{x} {y}"
+                    );
+                    assert_eq!(g.eval_u(&su, &u, ghost), pu.eval(&pad.u, g.u_pad_stride()));
+                    assert_eq!(g.eval_v(&sv, &v, ghost), pv.eval(&pad.v, g.v_pad_stride()));
+                }
+            }
+        }
+    }
 
     #[test]
     fn fast_floor_equals_std_floor() {

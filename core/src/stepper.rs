@@ -53,6 +53,7 @@ pub struct Workspace {
     /// Implicit viscous operator (viscous scheme `grid_implicit`), built on first use.
     implicit: Option<viscous::implicit::ImplicitViscous>,
     p2g: p2g_kernel::P2gWorkspace,
+    g2p: crate::transfer::g2p_bilinear::G2pPads,
     /// Pressure increment of the incremental projection.
     p_inc: Vec<f64>,
 }
@@ -74,6 +75,7 @@ impl Workspace {
             pv: Vec::new(),
             implicit: None,
             p2g: p2g_kernel::P2gWorkspace::default(),
+            g2p: Default::default(),
             p_inc: vec![0.0; grid.n_cells()],
         }
     }
@@ -355,6 +357,7 @@ impl Simulation {
                 u: &self.ws.u_pre,
                 v: &self.ws.v_pre,
             }),
+            &mut self.ws.g2p,
         );
         // eps fallback fraction over the stencils that apply an eps/ring rule (G2P and P2G)
         let (st, fb) = p2g_info.unwrap_or((0, 0));

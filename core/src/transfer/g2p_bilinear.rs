@@ -7,7 +7,7 @@
 //! the velocity itself uses no-slip mirror ghosts (measured: what met Ghia in the prototype; the
 //! odd extension -du of a no-slip increment doubled the cavity error at 32^2: 0.020 vs 0.0087).
 
-use crate::grid::{Ghost, MacGrid};
+use crate::grid::{Ghost, MacGrid, Padded};
 use crate::particles::Particles;
 use rayon::prelude::*;
 
@@ -27,11 +27,22 @@ pub fn velocity_at(grid: &MacGrid, f: FacePair<'_>, x: f64, y: f64) -> [f64; 2] 
     ]
 }
 
+/// The ghost-padded copies of the fields [`g2p`] samples, reused between steps.
+#[derive(Debug, Clone, Default)]
+pub struct G2pPads {
+    new: Padded,
+    delta: Padded,
+    carried: Padded,
+}
+
 /// Update the particle velocities from the corrected grid field `new` and the increment `delta`
 /// (= new - field before the viscous/pressure update), blend factor `flip` in [0, 1].
 /// With `affine` (transfer `apic`) the particle's affine part `C_p` is set to the gradient of
 /// the bilinear interpolant of `new` at the particle (no-slip ghosts). `carried` (pressure split
 /// `midpoint`: the half impulse the particles carry) is added after the blend, odd beyond walls.
+/// The fields are sampled from ghost-padded copies in `pads` (the same values as
+/// [`MacGrid::eval_u`] / [`MacGrid::eval_v`], without the per-node boundary branches).
+#[allow(clippy::too_many_arguments)]
 pub fn g2p(
     grid: &MacGrid,
     parts: &mut Particles,
@@ -40,9 +51,26 @@ pub fn g2p(
     flip: f64,
     affine: bool,
     carried: Option<FacePair<'_>>,
+    pads: &mut G2pPads,
 ) {
     let pic = 1.0 - flip;
+    let with_delta = flip > 0.0;
     parts.ensure_affine();
+    grid.pad(new.u, new.v, Ghost::Mirror, &mut pads.new);
+    if with_delta {
+        grid.pad(delta.u, delta.v, Ghost::Copy, &mut pads.delta);
+    }
+    if let Some(h) = carried {
+        grid.pad(h.u, h.v, Ghost::Odd, &mut pads.carried);
+    }
+    let with_carried = carried.is_some();
+    let (su, sv) = (grid.u_pad_stride(), grid.v_pad_stride());
+    let (dx, dy) = (grid.dx, grid.dy);
+    let G2pPads {
+        new: pn,
+        delta: pd,
+        carried: pc,
+    } = &*pads;
     let Particles { x, y, u, v, c, .. } = parts;
     (
         x.par_iter(),
@@ -54,27 +82,24 @@ pub fn g2p(
         .into_par_iter()
         .with_min_len(1024)
         .for_each(|(&x, &y, u, v, c)| {
-            let (su, sv) = (grid.u_stencil(x, y), grid.v_stencil(x, y));
+            let (st_u, st_v) = (grid.u_pad_stencil(x, y), grid.v_pad_stencil(x, y));
             let (gu, gv) = if affine {
-                let gu = grid.eval_u_grad(&su, new.u, Ghost::Mirror);
-                let gv = grid.eval_v_grad(&sv, new.v, Ghost::Mirror);
+                let gu = st_u.eval_grad(&pn.u, su, dx, dy);
+                let gv = st_v.eval_grad(&pn.v, sv, dx, dy);
                 *c = [gu[1], gu[2], gv[1], gv[2]];
                 (gu[0], gv[0])
             } else {
-                (
-                    grid.eval_u(&su, new.u, Ghost::Mirror),
-                    grid.eval_v(&sv, new.v, Ghost::Mirror),
-                )
+                (st_u.eval(&pn.u, su), st_v.eval(&pn.v, sv))
             };
             let mut nu = pic * gu;
             let mut nv = pic * gv;
-            if flip > 0.0 {
-                nu += flip * (*u + grid.eval_u(&su, delta.u, Ghost::Copy));
-                nv += flip * (*v + grid.eval_v(&sv, delta.v, Ghost::Copy));
+            if with_delta {
+                nu += flip * (*u + st_u.eval(&pd.u, su));
+                nv += flip * (*v + st_v.eval(&pd.v, sv));
             }
-            if let Some(h) = carried {
-                nu += grid.eval_u(&su, h.u, Ghost::Odd);
-                nv += grid.eval_v(&sv, h.v, Ghost::Odd);
+            if with_carried {
+                nu += st_u.eval(&pc.u, su);
+                nv += st_v.eval(&pc.v, sv);
             }
             *u = nu;
             *v = nv;

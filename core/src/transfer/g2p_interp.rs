@@ -794,9 +794,10 @@ pub fn g2p(
     eps: EpsSpec,
     affine: bool,
     carried: Option<FacePair<'_>>,
+    pads: &mut g2p_bilinear::G2pPads,
 ) -> G2pInfo {
     if scheme == G2pScheme::Bilinear {
-        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine, carried);
+        g2p_bilinear::g2p(grid, parts, new, delta, flip, affine, carried, pads);
         return G2pInfo::default();
     }
     let ctx = Ctx::new(grid, new, delta, scheme, eps);
@@ -982,9 +983,31 @@ pub(crate) mod tests {
         for &s in schemes {
             for eps in specs(s) {
                 let mut p = parts.clone();
-                g2p(g, &mut p, new, delta, 0.0, s, eps, false, None);
+                g2p(
+                    g,
+                    &mut p,
+                    new,
+                    delta,
+                    0.0,
+                    s,
+                    eps,
+                    false,
+                    None,
+                    &mut Default::default(),
+                );
                 let mut q = parts.clone();
-                g2p(g, &mut q, new, delta, 1.0, s, eps, false, None);
+                g2p(
+                    g,
+                    &mut q,
+                    new,
+                    delta,
+                    1.0,
+                    s,
+                    eps,
+                    false,
+                    None,
+                    &mut Default::default(),
+                );
                 for k in 0..p.len() {
                     let e = fu(p.x[k], p.y[k]);
                     let (x, y) = (p.x[k], p.y[k]);
@@ -1067,7 +1090,16 @@ pub(crate) mod tests {
             let parts = cloud(2000, [0.0, 0.0, g.width, g.height], 13);
             for flip in [0.0, 0.95, 1.0] {
                 let mut a = parts.clone();
-                g2p_bilinear::g2p(&g, &mut a, new, delta, flip, false, None);
+                g2p_bilinear::g2p(
+                    &g,
+                    &mut a,
+                    new,
+                    delta,
+                    flip,
+                    false,
+                    None,
+                    &mut Default::default(),
+                );
                 let mut b = parts.clone();
                 let info = g2p(
                     &g,
@@ -1079,6 +1111,7 @@ pub(crate) mod tests {
                     EpsSpec::Fixed { value: 0.0 },
                     false,
                     None,
+                    &mut Default::default(),
                 );
                 assert_eq!(
                     info,
@@ -1098,6 +1131,7 @@ pub(crate) mod tests {
                     EpsSpec::Optimum,
                     false,
                     None,
+                    &mut Default::default(),
                 );
                 assert_eq!(none.fallback_fraction(), None);
                 let mut m: f64 = 0.0;
@@ -1119,6 +1153,7 @@ pub(crate) mod tests {
                 EpsSpec::Exact,
                 false,
                 None,
+                &mut Default::default(),
             );
             assert_eq!(info.fallback_fraction(), Some(1.0));
         }
@@ -1142,6 +1177,7 @@ pub(crate) mod tests {
             EpsSpec::Optimum,
             false,
             None,
+            &mut Default::default(),
         );
         assert_eq!(
             info,
@@ -1160,6 +1196,7 @@ pub(crate) mod tests {
             EpsSpec::Optimum,
             false,
             None,
+            &mut Default::default(),
         );
         assert_eq!(
             info,
@@ -1179,6 +1216,7 @@ pub(crate) mod tests {
             EpsSpec::Optimum,
             false,
             None,
+            &mut Default::default(),
         );
         assert_eq!(info.stencils, n);
         assert!(p.u.iter().chain(&p.v).all(|x| x.is_finite()));
@@ -1332,6 +1370,7 @@ pub(crate) mod tests {
                     EpsSpec::Optimum,
                     false,
                     None,
+                    &mut Default::default(),
                 ));
                 t.push(t0.elapsed().as_secs_f64());
             }

@@ -9,8 +9,10 @@
 //! solids) their ghost values. A face with no particle in its support keeps its previous
 //! value and is counted as empty.
 //!
-//! Scatter in a fixed number of particle blocks (by cell row) into per-block buffers, summed in
-//! block order: parallel, and the same bits for any thread count.
+//! Scatter in a fixed number of particle blocks (by cell row), each into its own band of rows of
+//! a node array padded by two ghost nodes on every side (no per-node boundary branches; periodic
+//! ghosts are folded back afterwards), summed in block order: parallel, and the same bits for
+//! any thread count.
 
 use crate::grid::{FaceKind, Ghost, MacGrid, Tangential, floor};
 use crate::particles::Particles;
@@ -19,58 +21,154 @@ use rayon::prelude::*;
 
 /// Number of particle blocks (fixed, so sums do not depend on the thread count).
 const BLOCKS: usize = 8;
+/// Ghost nodes on each side of the padded accumulators.
+const PAD: usize = 2;
 
-/// Per-block accumulation buffers, allocated once.
-#[derive(Debug, Default)]
-pub struct P2gWorkspace {
-    /// per block: (sum w u, sum w) on u-faces, (sum w v, sum w) on v-faces
-    blocks: Vec<[Vec<f64>; 4]>,
+/// The mirror image a particle sends across one cell edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Image {
+    /// Fluid beyond the edge: no image.
+    None,
+    /// No-slip wall moving at U: `2 U - u_p` (the constant is 2 U), odd.
+    Wall(f64),
+    /// Resting solid: `-u_p`, odd.
+    Solid,
+    /// Outflow: `u_p`, even (zero gradient).
+    Even,
 }
 
-/// Scatter `val` with bilinear weights onto a face grid with `na` nodes along its own axis
-/// (index `a`, periodic `pa`) and `nb` nodes across it (`b`, ghosts skipped or wrapped).
-/// `g = [ga, gb]` is the affine part in index units: the value sent to node (a, b) is
-/// `val + ga (a - fa) + gb (b - fb)` (zero for the plain transfer).
+/// One block's band of padded rows: `[sum w u, sum w]` per node, u-grid then v-grid.
+#[derive(Debug, Default)]
+struct Band {
+    /// First logical row of the band (may be negative: a ghost row).
+    row0: isize,
+    u: Vec<[f64; 2]>,
+    v: Vec<[f64; 2]>,
+}
+
+/// Accumulation buffers and the per-cell image rules, allocated on first use. A workspace
+/// belongs to one grid (the image rules are computed once).
+#[derive(Debug, Default)]
+pub struct P2gWorkspace {
+    bands: Vec<Band>,
+    acc_u: Vec<[f64; 2]>,
+    acc_v: Vec<[f64; 2]>,
+    /// Per cell: the images across its bottom, top (u) and left, right (v) edges.
+    images: Vec<[Image; 4]>,
+}
+
+/// A padded node array: `cols` nodes per row plus [`PAD`] ghosts on each side.
+#[derive(Clone, Copy)]
+struct Layout {
+    stride: usize,
+}
+
+impl Layout {
+    fn new(cols: usize) -> Layout {
+        Layout {
+            stride: cols + 2 * PAD,
+        }
+    }
+}
+
+/// Scatter `val` with bilinear weights at index-space position (fx, fy) into `buf`, a band of a
+/// padded node array whose first row is logical row `row0`. `g = [gx, gy]` is the affine part
+/// in index units: node (i, j) receives `val + gx (i - fx) + gy (j - fy)` (zero for the plain
+/// transfer); `Y_FIRST` adds the y term first (the v-grid's own axis, as the unpadded kernel did).
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn splat(
-    sum: &mut [f64],
-    wsum: &mut [f64],
-    fa: f64,
-    fb: f64,
+fn splat<const Y_FIRST: bool>(
+    buf: &mut [[f64; 2]],
+    lay: Layout,
+    row0: isize,
+    fx: f64,
+    fy: f64,
     val: f64,
     g: [f64; 2],
-    na: usize,
-    pa: bool,
-    nb: usize,
-    pb: bool,
-    idx: impl Fn(usize, usize) -> usize,
 ) {
-    let a0f = floor(fa);
-    let ta = fa - a0f;
-    let a0 = a0f as isize;
-    let b0f = floor(fb);
-    let tb = fb - b0f;
-    let b0 = b0f as isize;
-    for (da, wa) in [(0isize, 1.0 - ta), (1, ta)] {
-        let mut a = a0 + da;
-        if pa {
-            a = a.rem_euclid(na as isize);
-        } else if a < 0 || a >= na as isize {
-            continue;
+    let (i0f, j0f) = (floor(fx), floor(fy));
+    let (tx, ty) = (fx - i0f, fy - j0f);
+    let col = (i0f as isize + PAD as isize) as usize;
+    let row = (j0f as isize - row0) as usize;
+    for (dj, wy) in [(0usize, 1.0 - ty), (1, ty)] {
+        let base = (row + dj) * lay.stride + col;
+        let cells = &mut buf[base..base + 2];
+        for (di, (wx, node)) in [1.0 - tx, tx].into_iter().zip(cells).enumerate() {
+            let (ox, oy) = (di as f64 - tx, dj as f64 - ty);
+            let (w, aff) = if Y_FIRST {
+                (wy * wx, val + g[1] * oy + g[0] * ox)
+            } else {
+                (wx * wy, val + g[0] * ox + g[1] * oy)
+            };
+            node[0] += w * aff;
+            node[1] += w;
         }
-        for (db, wb) in [(0isize, 1.0 - tb), (1, tb)] {
-            let mut b = b0 + db;
-            if pb {
-                b = b.rem_euclid(nb as isize);
-            } else if b < 0 || b >= nb as isize {
-                continue;
+    }
+}
+
+/// The image rules of every cell edge (see [`Image`]).
+fn image_rules(grid: &MacGrid) -> Vec<[Image; 4]> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let (px, py) = (grid.periodic_x(), grid.periodic_y());
+    let rule = |ci: usize, cj: usize, di: isize, dj: isize| -> Image {
+        let (ni, nj) = (ci as isize + di, cj as isize + dj);
+        let side = match (di, dj) {
+            (-1, _) => Side::Left,
+            (1, _) => Side::Right,
+            (_, -1) => Side::Bottom,
+            _ => Side::Top,
+        };
+        let outside =
+            (!px && !(0..nx as isize).contains(&ni)) || (!py && !(0..ny as isize).contains(&nj));
+        if outside {
+            return match grid.tangential(side) {
+                Tangential::NoSlip(w) => Image::Wall(2.0 * w),
+                Tangential::Free => Image::Even,
+            };
+        }
+        let c = nj.rem_euclid(ny as isize) as usize * nx + ni.rem_euclid(nx as isize) as usize;
+        if grid.solid[c] {
+            Image::Solid
+        } else {
+            Image::None
+        }
+    };
+    (0..grid.n_cells())
+        .map(|c| {
+            let (i, j) = (c % nx, c / nx);
+            [
+                rule(i, j, 0, -1),
+                rule(i, j, 0, 1),
+                rule(i, j, -1, 0),
+                rule(i, j, 1, 0),
+            ]
+        })
+        .collect()
+}
+
+/// Add the ghost nodes of a padded array back onto the nodes they wrap to (periodic axes) and
+/// clear them.
+fn fold_periodic(acc: &mut [[f64; 2]], lay: Layout, cols: usize, rows: usize, px: bool, py: bool) {
+    let p = PAD as isize;
+    let at = |i: isize, j: isize| ((j + p) as usize) * lay.stride + (i + p) as usize;
+    let add = |acc: &mut [[f64; 2]], from: usize, to: usize| {
+        let a = acc[from];
+        acc[to][0] += a[0];
+        acc[to][1] += a[1];
+        acc[from] = [0.0; 2];
+    };
+    let (n, m) = (cols as isize, rows as isize);
+    if px {
+        for j in -p..m + p {
+            for i in (-p..0).chain(n..n + p) {
+                add(acc, at(i, j), at(i.rem_euclid(n), j));
             }
-            let w = wa * wb;
-            if w > 0.0 {
-                let k = idx(a as usize, b as usize);
-                sum[k] += w * (val + g[0] * (da as f64 - ta) + g[1] * (db as f64 - tb));
-                wsum[k] += w;
+        }
+    }
+    if py {
+        for j in (-p..0).chain(m..m + p) {
+            for i in -p..n + p {
+                add(acc, at(i, j), at(i, j.rem_euclid(m)));
             }
         }
     }
@@ -92,104 +190,128 @@ pub fn p2g(
     let (dx, dy) = (grid.dx, grid.dy);
     let (nx, ny, nux, nvy) = (grid.nx, grid.ny, grid.nux, grid.nvy);
     let (px, py) = (grid.periodic_x(), grid.periodic_y());
-    // Image of a tangential component across the surface next to cell (ci, cj) in direction
-    // (di, dj): no-slip mirror 2 U - u at walls and resting solids (odd, `true`), even image u
-    // at outflows (`false`), none in the fluid.
-    let image = |ci: usize, cj: usize, di: isize, dj: isize, val: f64| -> Option<(f64, bool)> {
-        let (ni, nj) = (ci as isize + di, cj as isize + dj);
-        let side = match (di, dj) {
-            (-1, _) => Side::Left,
-            (1, _) => Side::Right,
-            (_, -1) => Side::Bottom,
-            _ => Side::Top,
-        };
-        let outside =
-            (!px && !(0..nx as isize).contains(&ni)) || (!py && !(0..ny as isize).contains(&nj));
-        if outside {
-            return Some(match grid.tangential(side) {
-                Tangential::NoSlip(w) => (2.0 * w - val, true),
-                Tangential::Free => (val, false),
-            });
-        }
-        let c = nj.rem_euclid(ny as isize) as usize * nx + ni.rem_euclid(nx as isize) as usize;
-        grid.solid[c].then_some((-val, true))
-    };
-    // the affine part of an image: odd images flip the along-surface component (index a),
-    // even images the normal one (index b)
-    let mirror = |g: [f64; 2], odd: bool| if odd { [-g[0], g[1]] } else { [g[0], -g[1]] };
-    let (n_u, n_v) = (grid.n_u(), grid.n_v());
-    if ws.blocks.len() != BLOCKS || ws.blocks[0][0].len() != n_u || ws.blocks[0][2].len() != n_v {
-        ws.blocks = (0..BLOCKS)
-            .map(|_| {
-                [
-                    vec![0.0; n_u],
-                    vec![0.0; n_u],
-                    vec![0.0; n_v],
-                    vec![0.0; n_v],
-                ]
+    let (lu, lv) = (Layout::new(nux), Layout::new(nx));
+    let rows_per_block = ny.div_ceil(BLOCKS);
+    let p = PAD as isize;
+    if ws.images.len() != grid.n_cells() || ws.bands.len() != BLOCKS {
+        ws.images = image_rules(grid);
+        ws.bands = (0..BLOCKS)
+            .map(|b| {
+                let (r0, r1) = (
+                    (b * rows_per_block).min(ny) as isize,
+                    ((b + 1) * rows_per_block).min(ny) as isize,
+                );
+                let rows = (r1 - r0) as usize + 2 * PAD + 1;
+                Band {
+                    row0: r0 - p,
+                    u: vec![[0.0; 2]; rows * lu.stride],
+                    v: vec![[0.0; 2]; rows * lv.stride],
+                }
             })
             .collect();
+        ws.acc_u = vec![[0.0; 2]; (ny + 2 * PAD) * lu.stride];
+        ws.acc_v = vec![[0.0; 2]; (nvy + 2 * PAD) * lv.stride];
     }
-    let rows_per_block = ny.div_ceil(BLOCKS);
-    // u nodes: a = i (x / dx), b = j (y / dy - 1/2); v nodes: a = j (y / dy), b = i (x / dx - 1/2)
-    let uidx = |i: usize, j: usize| j * nux + i;
-    let vidx = |j: usize, i: usize| j * nx + i;
-    ws.blocks.par_iter_mut().enumerate().for_each(|(b, buf)| {
-        let [su, wu, sv, wv] = buf;
-        for x in su
-            .iter_mut()
-            .chain(wu.iter_mut())
-            .chain(sv.iter_mut())
-            .chain(wv.iter_mut())
-        {
-            *x = 0.0;
+    // the affine part of an image: odd images flip the along-surface component, even images
+    // the normal one (`along` = the x component for u images, the y component for v images)
+    let mirror = |g: [f64; 2], odd: bool, along_x: bool| match (odd, along_x) {
+        (true, true) | (false, false) => [-g[0], g[1]],
+        _ => [g[0], -g[1]],
+    };
+    let image_value = |r: Image, val: f64| -> Option<(f64, bool)> {
+        match r {
+            Image::None => None,
+            Image::Wall(a) => Some((a - val, true)),
+            Image::Solid => Some((-val, true)),
+            Image::Even => Some((val, false)),
         }
+    };
+    let images = &ws.images;
+    ws.bands.par_iter_mut().enumerate().for_each(|(b, band)| {
+        band.u.iter_mut().for_each(|x| *x = [0.0; 2]);
+        band.v.iter_mut().for_each(|x| *x = [0.0; 2]);
         let (r0, r1) = (
             (b * rows_per_block).min(ny),
             ((b + 1) * rows_per_block).min(ny),
         );
-        let range = parts.cell_start[r0 * nx]..parts.cell_start[r1 * nx];
-        for p in range {
-            let (x, y, pu, pv) = (parts.x[p], parts.y[p], parts.u[p], parts.v[p]);
-            // affine parts in index units: u grid (a = x, b = y), v grid (a = y, b = x)
+        let row0 = band.row0;
+        for q in parts.cell_start[r0 * nx]..parts.cell_start[r1 * nx] {
+            let (x, y, pu, pv) = (parts.x[q], parts.y[q], parts.u[q], parts.v[q]);
+            // affine parts in index units, [x, y] components
             let (gu, gv) = if affine {
-                let c = parts.c[p];
-                ([c[0] * dx, c[1] * dy], [c[3] * dy, c[2] * dx])
+                let c = parts.c[q];
+                ([c[0] * dx, c[1] * dy], [c[2] * dx, c[3] * dy])
             } else {
                 ([0.0; 2], [0.0; 2])
             };
-            splat(su, wu, x / dx, y / dy - 0.5, pu, gu, nux, px, ny, py, uidx);
-            splat(sv, wv, y / dy, x / dx - 0.5, pv, gv, nvy, py, nx, px, vidx);
-            // mirror images within half a cell of a wall, solid surface or outflow
             let (fx, fy) = (x / dx, y / dy);
+            splat::<false>(&mut band.u, lu, row0, fx, fy - 0.5, pu, gu);
+            splat::<true>(&mut band.v, lv, row0, fx - 0.5, fy, pv, gv);
+            // mirror images within half a cell of a wall, solid surface or outflow
             let (ci, cj) = (
                 (floor(fx).max(0.0) as usize).min(nx - 1),
                 (floor(fy).max(0.0) as usize).min(ny - 1),
             );
+            let rules = images[cj * nx + ci];
+            if rules == [Image::None; 4] {
+                continue;
+            }
             let (ox, oy) = (fx - ci as f64, fy - cj as f64);
             // the image across the nearer horizontal (u) and vertical (v) cell edge
-            let (dj, fb) = if oy < 0.5 {
-                (-1, 2.0 * cj as f64 - fy - 0.5)
+            let (r, fb) = if oy < 0.5 {
+                (rules[0], 2.0 * cj as f64 - fy - 0.5)
             } else {
-                (1, 2.0 * (cj + 1) as f64 - fy - 0.5)
+                (rules[1], 2.0 * (cj + 1) as f64 - fy - 0.5)
             };
-            if let Some((val, odd)) = image(ci, cj, 0, dj, pu) {
-                let g = mirror(gu, odd);
-                splat(su, wu, fx, fb, val, g, nux, px, ny, py, uidx);
+            if let Some((val, odd)) = image_value(r, pu) {
+                let g = mirror(gu, odd, true);
+                splat::<false>(&mut band.u, lu, row0, fx, fb, val, g);
             }
-            let (di, fb) = if ox < 0.5 {
-                (-1, 2.0 * ci as f64 - fx - 0.5)
+            let (r, fb) = if ox < 0.5 {
+                (rules[2], 2.0 * ci as f64 - fx - 0.5)
             } else {
-                (1, 2.0 * (ci + 1) as f64 - fx - 0.5)
+                (rules[3], 2.0 * (ci + 1) as f64 - fx - 0.5)
             };
-            if let Some((val, odd)) = image(ci, cj, di, 0, pv) {
-                let g = mirror(gv, odd);
-                splat(sv, wv, fy, fb, val, g, nvy, py, nx, px, vidx);
+            if let Some((val, odd)) = image_value(r, pv) {
+                let g = mirror(gv, odd, false);
+                splat::<true>(&mut band.v, lv, row0, fb, fy, val, g);
             }
         }
     });
-    let blocks = &ws.blocks;
-    let finish = |out: &mut [f64], s: usize, w: usize, kind: &[FaceKind], fixed: &[f64]| -> usize {
+    // sum the bands in block order, row by row
+    let bands = &ws.bands;
+    let reduce = |acc: &mut [[f64; 2]], lay: Layout, pick: fn(&Band) -> &[[f64; 2]]| {
+        acc.par_chunks_mut(lay.stride)
+            .enumerate()
+            .with_min_len(8)
+            .for_each(|(r, row)| {
+                let j = r as isize - p;
+                row.iter_mut().for_each(|x| *x = [0.0; 2]);
+                for band in bands {
+                    let data = pick(band);
+                    let k = j - band.row0;
+                    if k < 0 || (k as usize + 1) * lay.stride > data.len() {
+                        continue;
+                    }
+                    let src = &data[k as usize * lay.stride..(k as usize + 1) * lay.stride];
+                    for (a, s) in row.iter_mut().zip(src) {
+                        a[0] += s[0];
+                        a[1] += s[1];
+                    }
+                }
+            });
+    };
+    reduce(&mut ws.acc_u, lu, |b| &b.u);
+    reduce(&mut ws.acc_v, lv, |b| &b.v);
+    fold_periodic(&mut ws.acc_u, lu, nux, ny, px, py);
+    fold_periodic(&mut ws.acc_v, lv, nx, nvy, px, py);
+    let finish = |out: &mut [f64],
+                  acc: &[[f64; 2]],
+                  lay: Layout,
+                  cols: usize,
+                  kind: &[FaceKind],
+                  fixed: &[f64]|
+     -> usize {
         out.par_iter_mut()
             .enumerate()
             .with_min_len(1024)
@@ -205,11 +327,8 @@ pub fn p2g(
                         return 0;
                     }
                 }
-                let (mut sum, mut wsum) = (0.0, 0.0);
-                for blk in blocks {
-                    sum += blk[s][k];
-                    wsum += blk[w][k];
-                }
+                let (i, j) = (k % cols, k / cols);
+                let [sum, wsum] = acc[(j + PAD) * lay.stride + i + PAD];
                 if wsum > 0.0 {
                     *o = sum / wsum;
                     0
@@ -219,8 +338,8 @@ pub fn p2g(
             })
             .sum()
     };
-    let eu = finish(u, 0, 1, &grid.u_kind, &grid.u_fixed);
-    let ev = finish(v, 2, 3, &grid.v_kind, &grid.v_fixed);
+    let eu = finish(u, &ws.acc_u, lu, nux, &grid.u_kind, &grid.u_fixed);
+    let ev = finish(v, &ws.acc_v, lv, nx, &grid.v_kind, &grid.v_fixed);
     grid.fill_ghosts(u, v, Ghost::Mirror);
     eu + ev
 }
@@ -276,6 +395,7 @@ mod tests {
             0.0,
             affine,
             None,
+            &mut Default::default(),
         );
         let (mut u2, mut v2) = (zu.clone(), zv.clone());
         p2g(
