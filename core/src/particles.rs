@@ -25,15 +25,33 @@ pub struct Particles {
     #[serde(skip)]
     pub cell_start: Vec<usize>,
     #[serde(skip)]
-    scratch: Vec<f64>,
-    #[serde(skip)]
-    scratch_c: Vec<[f64; 4]>,
+    scratch: Scratch,
     #[serde(skip)]
     cell_of: Vec<usize>,
     #[serde(skip)]
     perm: Vec<usize>,
     #[serde(skip)]
     next: Vec<usize>,
+}
+
+/// Smallest parallel chunk of the per-particle loops.
+const MIN_CHUNK: usize = 4096;
+
+/// The gather's output arrays (swapped in), reused.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    c: Vec<[f64; 4]>,
+}
+
+impl PartialEq for Scratch {
+    /// Scratch space carries no state.
+    fn eq(&self, _: &Scratch) -> bool {
+        true
+    }
 }
 
 /// SplitMix64: a small, fast, reproducible generator for jitter and reseeding.
@@ -117,16 +135,15 @@ impl Particles {
     }
 
     /// Reorder the particles by cell (stable counting sort) and rebuild `cell_start`. The cell
-    /// indices and the gathers run in parallel, the counting pass serially (deterministic).
+    /// indices and the gather run in parallel, the counting pass serially (deterministic).
     pub fn sort_by_cell(&mut self, grid: &MacGrid) {
         use rayon::prelude::*;
-        const MIN: usize = 4096;
         let n = self.len();
         let nc = grid.n_cells();
         self.cell_of.resize(n, 0);
         (&mut self.cell_of, &self.x, &self.y)
             .into_par_iter()
-            .with_min_len(MIN)
+            .with_min_len(MIN_CHUNK)
             .for_each(|(c, &x, &y)| *c = grid.cell_of(x, y));
         self.cell_start.clear();
         self.cell_start.resize(nc + 1, 0);
@@ -143,23 +160,74 @@ impl Particles {
             self.perm[self.next[c]] = p;
             self.next[c] += 1;
         }
-        let perm = &self.perm;
-        for arr in [&mut self.x, &mut self.y, &mut self.u, &mut self.v] {
-            self.scratch.resize(n, 0.0);
-            (&mut self.scratch, perm)
-                .into_par_iter()
-                .with_min_len(MIN)
-                .for_each(|(s, &p)| *s = arr[p]);
-            std::mem::swap(arr, &mut self.scratch);
+        self.gather();
+    }
+
+    /// After [`Particles::sort_by_cell`]: drop the particles with `keep[p] == false` (`keep`
+    /// covers the sorted particles) and file the particles pushed since, one per cell of
+    /// `added_cells` (ascending), into the cell list, last in their cell. The result is what
+    /// `retain` and a stable re-sort would give, at the cost of one gather.
+    pub fn compact_and_file(&mut self, keep: &[bool], added_cells: &[usize]) {
+        let nc = self.cell_start.len() - 1;
+        let n = keep.len();
+        debug_assert_eq!(self.len(), n + added_cells.len());
+        self.ensure_affine();
+        self.perm.clear();
+        self.next.clear();
+        let mut q = 0;
+        for c in 0..nc {
+            self.next.push(self.perm.len());
+            for p in self.cell_start[c]..self.cell_start[c + 1] {
+                if keep[p] {
+                    self.perm.push(p);
+                }
+            }
+            while q < added_cells.len() && added_cells[q] == c {
+                self.perm.push(n + q);
+                q += 1;
+            }
         }
-        self.c.resize(n, [0.0; 4]);
-        self.scratch_c.resize(n, [0.0; 4]);
-        let c = &self.c;
-        (&mut self.scratch_c, perm)
+        debug_assert_eq!(q, added_cells.len());
+        self.next.push(self.perm.len());
+        std::mem::swap(&mut self.cell_start, &mut self.next);
+        self.gather();
+    }
+
+    /// Reorder every array by `perm` (new position -> old index; may drop particles), in one
+    /// parallel pass.
+    fn gather(&mut self) {
+        use rayon::prelude::*;
+        let m = self.perm.len();
+        self.c.resize(self.x.len(), [0.0; 4]);
+        let s = &mut self.scratch;
+        s.x.resize(m, 0.0);
+        s.y.resize(m, 0.0);
+        s.u.resize(m, 0.0);
+        s.v.resize(m, 0.0);
+        s.c.resize(m, [0.0; 4]);
+        let (x, y, u, v, c) = (&self.x, &self.y, &self.u, &self.v, &self.c);
+        (
+            s.x.par_iter_mut(),
+            s.y.par_iter_mut(),
+            s.u.par_iter_mut(),
+            s.v.par_iter_mut(),
+            s.c.par_iter_mut(),
+            self.perm.par_iter(),
+        )
             .into_par_iter()
-            .with_min_len(MIN)
-            .for_each(|(s, &p)| *s = c[p]);
-        std::mem::swap(&mut self.c, &mut self.scratch_c);
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(sx, sy, su, sv, sc, &p)| {
+                *sx = x[p];
+                *sy = y[p];
+                *su = u[p];
+                *sv = v[p];
+                *sc = c[p];
+            });
+        std::mem::swap(&mut self.x, &mut s.x);
+        std::mem::swap(&mut self.y, &mut s.y);
+        std::mem::swap(&mut self.u, &mut s.u);
+        std::mem::swap(&mut self.v, &mut s.v);
+        std::mem::swap(&mut self.c, &mut s.c);
     }
 
     /// Particle index range of cell `c` (after `sort_by_cell`).

@@ -34,8 +34,17 @@ pub fn subtract_gradient(
             if !grid.u_active(k) {
                 continue;
             }
-            let l = (i > 0 || grid.periodic_x()).then(|| j * nx + (i + nx - 1) % nx);
-            let r = (i < nx || grid.periodic_x()).then(|| j * nx + i % nx);
+            // neighbours without integer division (this loop runs several times a step)
+            let l = if i > 0 {
+                Some(j * nx + i - 1)
+            } else {
+                grid.periodic_x().then_some(j * nx + nx - 1)
+            };
+            let r = if i < nx {
+                Some(j * nx + i)
+            } else {
+                grid.periodic_x().then_some(j * nx)
+            };
             if let Some((a, b)) = pair(l.and_then(&q_at), r.and_then(&q_at)) {
                 u[k] -= scale * (b - a) / grid.dx;
             }
@@ -47,8 +56,16 @@ pub fn subtract_gradient(
             if !grid.v_active(k) {
                 continue;
             }
-            let d = (j > 0 || grid.periodic_y()).then(|| ((j + ny - 1) % ny) * nx + i);
-            let t = (j < ny || grid.periodic_y()).then(|| (j % ny) * nx + i);
+            let d = if j > 0 {
+                Some((j - 1) * nx + i)
+            } else {
+                grid.periodic_y().then_some((ny - 1) * nx + i)
+            };
+            let t = if j < ny {
+                Some(j * nx + i)
+            } else {
+                grid.periodic_y().then_some(i)
+            };
             if let Some((a, b)) = pair(d.and_then(&q_at), t.and_then(&q_at)) {
                 v[k] -= scale * (b - a) / grid.dy;
             }

@@ -46,6 +46,8 @@ pub struct Workspace {
     u_pre: Vec<f64>,
     v_pre: Vec<f64>,
     keep: Vec<bool>,
+    /// Empty fluid cells found by particle management.
+    empty: Vec<usize>,
     /// MPS kernel constants (viscous scheme `mps`) and particle scratch.
     mps: viscous::mps::MpsConstants,
     pu: Vec<f64>,
@@ -70,6 +72,7 @@ impl Workspace {
             u_pre: vec![0.0; grid.n_u()],
             v_pre: vec![0.0; grid.n_v()],
             keep: Vec::new(),
+            empty: Vec::new(),
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
             pv: Vec::new(),
@@ -584,7 +587,8 @@ impl Simulation {
     }
 
     /// Per-cell cap 2 k^2 (the extras, last in cell order, are removed) and one particle with the
-    /// grid velocity at the centre of every empty fluid cell; rebuilds the cell list. Returns the
+    /// grid velocity at the centre of every empty fluid cell; rebuilds the cell list (one sort,
+    /// then the removals and the reseeded particles in a single gather). Returns the
     /// number of empty fluid cells found.
     fn manage_particles(&mut self) -> usize {
         let g = &self.grid;
@@ -594,7 +598,8 @@ impl Simulation {
         self.ws.keep.clear();
         self.ws.keep.resize(n, true);
         let mut removed = false;
-        let mut empty = Vec::new();
+        let mut empty = std::mem::take(&mut self.ws.empty);
+        empty.clear();
         for c in 0..g.n_cells() {
             let r = self.parts.in_cell(c);
             if g.solid[c] {
@@ -612,9 +617,6 @@ impl Simulation {
                 }
                 removed = true;
             }
-        }
-        if removed {
-            self.parts.retain(&self.ws.keep);
         }
         let apic = self.scene.schemes.transfer == TransferScheme::Apic;
         let midpoint = self.scene.schemes.pressure_split == PressureSplit::Midpoint;
@@ -641,9 +643,12 @@ impl Simulation {
             }
         }
         if removed || !empty.is_empty() {
-            self.parts.sort_by_cell(g);
+            // the reseeded particles were pushed in cell order: file them, drop the removed
+            self.parts.compact_and_file(&self.ws.keep, &empty);
         }
-        empty.len()
+        let n_empty = empty.len();
+        self.ws.empty = empty;
+        n_empty
     }
 
     /// Accumulate the window mean (when `output.average_over` is set). Each step's dt goes to the

@@ -312,29 +312,27 @@ pub fn p2g(
                   kind: &[FaceKind],
                   fixed: &[f64]|
      -> usize {
-        out.par_iter_mut()
+        out.par_chunks_mut(cols)
             .enumerate()
-            .with_min_len(1024)
-            .map(|(k, o)| {
-                match kind[k] {
-                    FaceKind::Active => {}
-                    FaceKind::Fixed => {
-                        *o = fixed[k];
-                        return 0;
-                    }
-                    FaceKind::Inactive => {
-                        *o = 0.0;
-                        return 0;
+            .with_min_len(16)
+            .map(|(j, row)| {
+                let mut empty = 0;
+                let arow = &acc[(j + PAD) * lay.stride + PAD..][..cols];
+                for (i, (o, &[sum, wsum])) in row.iter_mut().zip(arow).enumerate() {
+                    let k = j * cols + i;
+                    match kind[k] {
+                        FaceKind::Active => {
+                            if wsum > 0.0 {
+                                *o = sum / wsum;
+                            } else {
+                                empty += 1;
+                            }
+                        }
+                        FaceKind::Fixed => *o = fixed[k],
+                        FaceKind::Inactive => *o = 0.0,
                     }
                 }
-                let (i, j) = (k % cols, k / cols);
-                let [sum, wsum] = acc[(j + PAD) * lay.stride + i + PAD];
-                if wsum > 0.0 {
-                    *o = sum / wsum;
-                    0
-                } else {
-                    1
-                }
+                empty
             })
             .sum()
     };
