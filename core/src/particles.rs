@@ -177,10 +177,9 @@ impl Particles {
         let mut q = 0;
         for c in 0..nc {
             self.next.push(self.perm.len());
-            for p in self.cell_start[c]..self.cell_start[c + 1] {
-                if keep[p] {
-                    self.perm.push(p);
-                }
+            let r = self.cell_start[c]..self.cell_start[c + 1];
+            for (p, _) in r.clone().zip(&keep[r]).filter(|(_, k)| **k) {
+                self.perm.push(p);
             }
             while q < added_cells.len() && added_cells[q] == c {
                 self.perm.push(n + q);
