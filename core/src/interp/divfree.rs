@@ -269,10 +269,11 @@ fn poly(c: &[[f64; DEG]; DEG], xp: &[f64; DEG], yp: &[f64; DEG]) -> f64 {
     s
 }
 
-/// Nonzero coefficients of the table as `(px, py, c)` runs, one run per `(poly, data var)`
-/// (about 500 terms in all; the dense table holds 3072 slots).
+/// Nonzero coefficients of the table as `(monomial, c)` runs, one run per `(poly, data var)`
+/// (about 500 terms in all; the dense table holds 3072 slots); monomial `DEG px + py` is
+/// `x^px y^py`.
 struct SparseTable {
-    terms: Vec<(usize, usize, f64)>,
+    terms: Vec<(u16, f64)>,
     /// Run of `(poly, var)` is `terms[start[8 poly + var]..start[8 poly + var + 1]]`.
     start: [usize; 49],
 }
@@ -288,7 +289,7 @@ fn sparse_table() -> &'static SparseTable {
                 for (px, row) in tv.iter().enumerate() {
                     for (py, &c) in row.iter().enumerate() {
                         if c != 0.0 {
-                            terms.push((px, py, c));
+                            terms.push(((DEG * px + py) as u16, c));
                         }
                     }
                 }
@@ -312,13 +313,19 @@ fn sparse_table() -> &'static SparseTable {
 pub fn basis_at(x: f64, y: f64, order: usize) -> [[[f64; 8]; 2]; 3] {
     let st = sparse_table();
     let (xp, yp) = (powers(x), powers(y));
+    let mut mono = [0.0; DEG * DEG];
+    for (px, row) in mono.chunks_exact_mut(DEG).enumerate() {
+        for (m, y) in row.iter_mut().zip(&yp) {
+            *m = xp[px] * y;
+        }
+    }
     let mut b = [[[0.0; 8]; 2]; 3];
     for (k, bk) in b.iter_mut().enumerate().take(order.min(2) + 1) {
         for (comp, bc) in bk.iter_mut().enumerate() {
             let poly = 2 * k + comp;
             for (var, out) in bc.iter_mut().enumerate() {
                 let run = &st.terms[st.start[8 * poly + var]..st.start[8 * poly + var + 1]];
-                *out = run.iter().map(|&(px, py, c)| c * xp[px] * yp[py]).sum();
+                *out = run.iter().map(|&(m, c)| c * mono[m as usize]).sum();
             }
         }
     }

@@ -610,27 +610,45 @@ fn divfree_eps(grid: &MacGrid, u: &Comp, v: &Comp, l: &Loc, rule: EpsRule) -> (f
     match rule {
         EpsRule::Fixed(e) => (e, false),
         EpsRule::None => (0.0, true),
-        EpsRule::Optimum => {
-            let ok = |k: isize, n: usize, periodic: bool| periodic || (k >= 1 && k < n as isize);
-            let t = nearest_corner(l, |a, b| {
-                ok(l.ci + a, grid.nx, grid.periodic_x()) && ok(l.cj + b, grid.ny, grid.periodic_y())
-            });
-            let Some((ti, tj)) = t else {
-                return (0.0, true);
-            };
-            let (sx, sy) = (1.0 / grid.dx, 1.0 / grid.dy);
-            let mut ru = [0.0; 4];
-            let mut rv = [0.0; 4];
-            for (k, (a, b)) in [(-1, -1), (1, -1), (1, 1), (-1, 1)].into_iter().enumerate() {
-                let (cu, cv) = corner(u, v, ti + a, tj + b);
-                (ru[k], rv[k]) = (cu * sx, cv * sy);
-            }
-            let (ut, vt) = corner(u, v, ti, tj);
-            let ch: EpsChoice =
-                divfree::predict_eps(ru, rv, ut * sx, vt * sy, &EpsParams::default());
-            (ch.eps(), ch.is_fallback())
-        }
+        EpsRule::Optimum => match divfree_test_corner(grid, l) {
+            Some((ti, tj)) => divfree_eps_at(grid, u, v, ti, tj),
+            None => (0.0, true),
+        },
     }
+}
+
+/// The test corner of the optimum-eps rule for a point of pressure cell `l`: the nearest of
+/// the cell's corners with a full ring of neighbours.
+fn divfree_test_corner(grid: &MacGrid, l: &Loc) -> Option<(isize, isize)> {
+    let ok = |k: isize, n: usize, periodic: bool| periodic || (k >= 1 && k < n as isize);
+    nearest_corner(l, |a, b| {
+        ok(l.ci + a, grid.nx, grid.periodic_x()) && ok(l.cj + b, grid.ny, grid.periodic_y())
+    })
+}
+
+/// The optimum eps predicted at test corner `(ti, tj)` from its ring of corners.
+fn divfree_eps_at(grid: &MacGrid, u: &Comp, v: &Comp, ti: isize, tj: isize) -> (f64, bool) {
+    let (sx, sy) = (1.0 / grid.dx, 1.0 / grid.dy);
+    let mut ru = [0.0; 4];
+    let mut rv = [0.0; 4];
+    for (k, (a, b)) in [(-1, -1), (1, -1), (1, 1), (-1, 1)].into_iter().enumerate() {
+        let (cu, cv) = corner(u, v, ti + a, tj + b);
+        (ru[k], rv[k]) = (cu * sx, cv * sy);
+    }
+    let (ut, vt) = corner(u, v, ti, tj);
+    let ch: EpsChoice = divfree::predict_eps(ru, rv, ut * sx, vt * sy, &EpsParams::default());
+    (ch.eps(), ch.is_fallback())
+}
+
+/// Per-thread memo of the divfree G2P: the corner velocities of the last pressure cell and the
+/// eps of its (up to four) test corners. Particles come in cell order, so most lookups hit;
+/// the values are exactly those computed without it.
+#[derive(Default)]
+struct DivfreeCache {
+    cell: Option<(isize, isize)>,
+    new: ([f64; 4], [f64; 4]),
+    delta: ([f64; 4], [f64; 4]),
+    eps: [Option<(f64, bool)>; 4],
 }
 
 impl<'a> Ctx<'a> {
@@ -678,7 +696,9 @@ impl<'a> Ctx<'a> {
             G2pScheme::RbfBubble => Scalar::Bubble,
             G2pScheme::AnisoBubble => Scalar::Aniso,
             G2pScheme::Bicubic => Scalar::Bicubic,
-            G2pScheme::Divfree => return self.sample_divfree(x, y, with_delta),
+            G2pScheme::Divfree => {
+                return self.sample_divfree(x, y, with_delta, &mut DivfreeCache::default());
+            }
             G2pScheme::MacLinear => {
                 let g = self.grid;
                 let l = pressure_cell(g, x, y);
@@ -717,15 +737,53 @@ impl<'a> Ctx<'a> {
         (nv, dv, info)
     }
 
-    fn sample_divfree(&self, x: f64, y: f64, with_delta: bool) -> ([f64; 2], [f64; 2], G2pInfo) {
+    /// [`Ctx::sample`], with the per-cell work of the divfree scheme memoised in `cache`.
+    #[inline]
+    fn sample_cached(
+        &self,
+        x: f64,
+        y: f64,
+        with_delta: bool,
+        cache: &mut DivfreeCache,
+    ) -> ([f64; 2], [f64; 2], G2pInfo) {
+        if self.scheme == G2pScheme::Divfree {
+            let (x, y) = self.wrap(x, y);
+            self.sample_divfree(x, y, with_delta, cache)
+        } else {
+            self.sample(x, y, with_delta)
+        }
+    }
+
+    fn sample_divfree(
+        &self,
+        x: f64,
+        y: f64,
+        with_delta: bool,
+        cache: &mut DivfreeCache,
+    ) -> ([f64; 2], [f64; 2], G2pInfo) {
         let g = self.grid;
         let l = pressure_cell(g, x, y);
-        let (eps, fallback) = divfree_eps(g, &self.un, &self.vn, &l, self.rule);
+        if cache.cell != Some((l.ci, l.cj)) {
+            cache.cell = Some((l.ci, l.cj));
+            cache.new = corners(&self.un, &self.vn, &l);
+            if with_delta {
+                cache.delta = corners(&self.ud, &self.vd, &l);
+            }
+            cache.eps = [None; 4];
+        }
+        let (eps, fallback) = match (self.rule, divfree_test_corner(g, &l)) {
+            (EpsRule::Optimum, Some((ti, tj))) => {
+                let slot = ((ti - l.ci) + 2 * (tj - l.cj)) as usize;
+                *cache.eps[slot]
+                    .get_or_insert_with(|| divfree_eps_at(g, &self.un, &self.vn, ti, tj))
+            }
+            _ => divfree_eps(g, &self.un, &self.vn, &l, self.rule),
+        };
         let b = divfree::basis_at(l.xi, l.eta, if eps == 0.0 { 0 } else { 2 });
-        let (cu, cv) = corners(&self.un, &self.vn, &l);
+        let (cu, cv) = cache.new;
         let n = divfree::combine(&b, cu, cv, g.dx, g.dy, eps);
         let d = if with_delta {
-            let (du, dv) = corners(&self.ud, &self.vd, &l);
+            let (du, dv) = cache.delta;
             divfree::combine(&b, du, dv, g.dx, g.dy, eps)
         } else {
             [0.0; 2]
@@ -812,8 +870,8 @@ pub fn g2p(
     )
         .into_par_iter()
         .with_min_len(1024)
-        .map(|(&x, &y, u, v)| {
-            let (n, d, info) = ctx.sample(x, y, with_delta);
+        .map_init(DivfreeCache::default, |cache, (&x, &y, u, v)| {
+            let (n, d, info) = ctx.sample_cached(x, y, with_delta, cache);
             let mut nu = pic * n[0];
             let mut nv = pic * n[1];
             if with_delta {
