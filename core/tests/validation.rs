@@ -78,9 +78,15 @@ fn cavity(name: &str, umax: f64, vmax: f64) {
 }
 
 #[test]
-#[ignore = "64x64 to t = 20, about 30 s"]
 fn cavity_re100_64_meets_ghia() {
+    // measured 0.0049 / 0.0108 (768 steps to the steady stop, about 3 s)
     cavity("cavity-re100", 0.010, 0.012);
+}
+
+#[test]
+fn cavity_re100_fast_one_particle_per_cell_meets_ghia() {
+    // measured 0.0060 / 0.0057 (768 steps, about 2 s): the issue-7 bar of 0.01 on both
+    cavity("cavity-re100-fast", 0.010, 0.010);
 }
 
 #[test]
