@@ -5,6 +5,7 @@
 //! This crate is pure numerics: no async, no network, no files (serde types only).
 
 pub mod boundary;
+pub mod cholesky;
 pub mod diagnostics;
 pub mod fields;
 pub mod format;

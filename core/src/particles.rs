@@ -90,6 +90,26 @@ impl Particles {
         self.c.push([0.0; 4]);
     }
 
+    /// Reserve room for `extra` more particles in every array, the sort's scratch included, so
+    /// that a count that stays within it never reallocates (the step allocates nothing).
+    pub fn reserve(&mut self, extra: usize) {
+        let total = self.len() + extra;
+        let more = |len: usize| total.saturating_sub(len);
+        self.x.reserve(more(self.x.len()));
+        self.y.reserve(more(self.y.len()));
+        self.u.reserve(more(self.u.len()));
+        self.v.reserve(more(self.v.len()));
+        self.c.reserve(more(self.c.len()));
+        let s = &mut self.scratch;
+        s.x.reserve(more(s.x.len()));
+        s.y.reserve(more(s.y.len()));
+        s.u.reserve(more(s.u.len()));
+        s.v.reserve(more(s.v.len()));
+        s.c.reserve(more(s.c.len()));
+        self.cell_of.reserve(more(self.cell_of.len()));
+        self.perm.reserve(more(self.perm.len()));
+    }
+
     /// Give every particle an affine part (zero) when the array is missing or short (older
     /// checkpoints).
     pub fn ensure_affine(&mut self) {
@@ -154,6 +174,8 @@ impl Particles {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.next.clear();
+        // nc + 1: `compact_and_file` swaps it in as the cell list
+        self.next.reserve(nc + 1);
         self.next.extend_from_slice(&self.cell_start[..nc]);
         self.perm.resize(n, 0);
         for (p, &c) in self.cell_of.iter().enumerate() {

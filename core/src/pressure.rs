@@ -13,10 +13,9 @@
 //!
 //! Owns: assembly, factorisation, solve, correction. Must not depend on particles.
 
+use crate::cholesky::{Factor, Symbolic};
 use crate::grid::MacGrid;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{MatMut, Side};
 
 /// `(u, v) -= scale * grad q` on the active faces, for a cell field given by `q_at` (None in
 /// solid cells); beyond an outflow face `q = -q_inner` (`q = 0` on the face).
@@ -153,7 +152,7 @@ pub struct ProjectionInfo {
 
 /// The factorised pressure operator and its workspaces.
 pub struct PressureSolver {
-    llt: Llt<usize, f64>,
+    llt: Factor,
     /// Unknown number of each cell (`usize::MAX` for solid cells).
     index: Vec<usize>,
     /// Cell of each unknown.
@@ -243,10 +242,8 @@ impl PressureSolver {
         // which is the correct double coupling.
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
             .map_err(|e| PressureError::Assembly(format!("{e:?}")))?;
-        let symbolic = SymbolicLlt::try_new(a.symbolic(), Side::Lower)
-            .map_err(|e| PressureError::Factorisation(format!("{e:?}")))?;
-        let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), Side::Lower)
-            .map_err(|e| PressureError::Factorisation(format!("{e:?}")))?;
+        let symbolic = Symbolic::new(&a).map_err(PressureError::Factorisation)?;
+        let llt = Factor::new(&symbolic, &a).map_err(PressureError::Factorisation)?;
         Ok(PressureSolver {
             llt,
             index,
@@ -272,7 +269,6 @@ impl PressureSolver {
         dt: f64,
         rho: f64,
     ) -> ProjectionInfo {
-        use faer::linalg::solvers::Solve;
         let nx = grid.nx;
         let mut div_before: f64 = 0.0;
         for (row, &c) in self.cells.iter().enumerate() {
@@ -286,8 +282,7 @@ impl PressureSolver {
             self.rhs.iter_mut().for_each(|r| *r -= mean);
         }
         let n = self.rhs.len();
-        self.llt
-            .solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
+        self.llt.solve_in_place(&mut self.rhs);
         let phi = &self.rhs;
         // gauge: zero mean in closed domains; the outflow fixes p otherwise
         let mean = if self.singular {

@@ -71,8 +71,9 @@ impl Workspace {
             dv: vec![0.0; grid.n_v()],
             u_pre: vec![0.0; grid.n_u()],
             v_pre: vec![0.0; grid.n_v()],
-            keep: Vec::new(),
-            empty: Vec::new(),
+            // the seeded count plus the particles' headroom (see Simulation::new)
+            keep: Vec::with_capacity(k * k * grid.n_cells() * 5 / 4 + 64),
+            empty: Vec::with_capacity(grid.n_cells().min(1 << 12)),
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
             pv: Vec::new(),
@@ -738,25 +739,39 @@ fn stop_at_solid(
     (x, y)
 }
 
-/// Finish the current window: store its mean and the change against the previous mean.
+/// Finish the current window: store its mean and the change against the previous mean (in
+/// place: the previous mean's buffers are reused).
 fn close_window(a: &mut crate::simulation::Averager, end: f64) {
     let inv = 1.0 / a.acc_t;
-    let mean = |acc: &mut Vec<f64>| -> Vec<f64> {
-        let m = acc.iter().map(|x| x * inv).collect();
-        acc.iter_mut().for_each(|x| *x = 0.0);
-        m
-    };
-    let (mu, mv, mp) = (mean(&mut a.acc_u), mean(&mut a.acc_v), mean(&mut a.acc_p));
-    if let Some((pu, pv, _, _)) = &a.last {
-        let r = mu
-            .iter()
-            .zip(pu)
-            .chain(mv.iter().zip(pv))
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
-            / a.window;
-        a.residual = Some(r);
+    match &mut a.last {
+        Some((mu, mv, mp, t)) => {
+            let mut r: f64 = 0.0;
+            for (m, acc) in mu
+                .iter_mut()
+                .zip(&mut a.acc_u)
+                .chain(mv.iter_mut().zip(&mut a.acc_v))
+            {
+                let new = *acc * inv;
+                r = r.max((new - *m).abs());
+                *m = new;
+                *acc = 0.0;
+            }
+            for (m, acc) in mp.iter_mut().zip(&mut a.acc_p) {
+                *m = *acc * inv;
+                *acc = 0.0;
+            }
+            *t = end;
+            a.residual = Some(r / a.window);
+        }
+        None => {
+            let mean = |acc: &mut Vec<f64>| -> Vec<f64> {
+                let m = acc.iter().map(|x| x * inv).collect();
+                acc.iter_mut().for_each(|x| *x = 0.0);
+                m
+            };
+            let (mu, mv, mp) = (mean(&mut a.acc_u), mean(&mut a.acc_v), mean(&mut a.acc_p));
+            a.last = Some((mu, mv, mp, end));
+        }
     }
-    a.last = Some((mu, mv, mp, end));
     a.acc_t = 0.0;
 }

@@ -7,10 +7,9 @@
 //! the adaptive step is rounded down onto the ladder `dt_ref 2^(-k/4)` so that only a handful
 //! of distinct values ever occur.
 
+use crate::cholesky::{Factor, Symbolic};
 use crate::grid::{MacGrid, Nb};
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{MatMut, Side as FaerSide};
 
 /// How many factorisations (per component) are kept.
 const CACHE: usize = 6;
@@ -26,8 +25,8 @@ struct Component {
     diag_coef: Vec<f64>,
     /// Wall-ghost right-hand side per unknown: 2 U_wall a / h^2 (times dt nu at solve time).
     ghost_rhs: Vec<f64>,
-    symbolic: Option<SymbolicLlt<usize>>,
-    cache: Vec<(f64, Llt<usize, f64>)>,
+    symbolic: Option<Symbolic>,
+    cache: Vec<(f64, Factor)>,
     rhs: Vec<f64>,
 }
 
@@ -105,17 +104,13 @@ impl Component {
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
             .map_err(|e| ImplicitError(format!("{e:?}")))?;
         if self.symbolic.is_none() {
-            self.symbolic = Some(
-                SymbolicLlt::try_new(a.symbolic(), FaerSide::Lower)
-                    .map_err(|e| ImplicitError(format!("{e:?}")))?,
-            );
+            self.symbolic = Some(Symbolic::new(&a).map_err(ImplicitError)?);
         }
         let sym = self
             .symbolic
             .clone()
             .ok_or_else(|| ImplicitError("no symbolic".into()))?;
-        let llt = Llt::try_new_with_symbolic(sym, a.as_ref(), FaerSide::Lower)
-            .map_err(|e| ImplicitError(format!("{e:?}")))?;
+        let llt = Factor::new(&sym, &a).map_err(ImplicitError)?;
         if self.cache.len() >= CACHE {
             self.cache.remove(0);
         }
@@ -130,15 +125,11 @@ impl Component {
         dt_nu: f64,
         dt_f: f64,
     ) -> Result<(), ImplicitError> {
-        use faer::linalg::solvers::Solve;
         let k = self.factor(dt_nu)?;
         for (r, &f) in self.faces.iter().enumerate() {
             self.rhs[r] = input[f] + dt_f + dt_nu * self.ghost_rhs[r];
         }
-        let n = self.rhs.len();
-        self.cache[k]
-            .1
-            .solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
+        self.cache[k].1.solve_in_place(&mut self.rhs);
         out.iter_mut().for_each(|o| *o = 0.0);
         for (r, &f) in self.faces.iter().enumerate() {
             out[f] = self.rhs[r];
