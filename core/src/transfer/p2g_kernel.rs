@@ -90,6 +90,11 @@ fn splat<const Y_FIRST: bool>(
     let (tx, ty) = (fx - i0f, fy - j0f);
     let col = (i0f as isize + PAD as isize) as usize;
     let row = (j0f as isize - row0) as usize;
+    // a position outside the padded band (never produced by the stepper) sends nothing
+    // instead of panicking; negative indices wrapped to huge values above
+    if col + 2 > lay.stride || (row + 2) * lay.stride > buf.len() {
+        return;
+    }
     for (dj, wy) in [(0usize, 1.0 - ty), (1, ty)] {
         let base = (row + dj) * lay.stride + col;
         let cells = &mut buf[base..base + 2];
