@@ -15,7 +15,8 @@
 //! 7. particle management: at most 2 k^2 per cell (extras removed), empty cells reseeded with
 //!    the particle field of the grid; then the cell list is rebuilt.
 //!
-//! Workspaces are allocated once (in [`Workspace::new`]) and reused.
+//! Workspaces are allocated once (in [`Workspace::new`], or on first use) and reused: after
+//! warm-up a step allocates nothing (test `core/tests/allocation.rs`).
 
 use crate::diagnostics::{Diagnostics, Reason};
 use crate::grid::{Ghost, MacGrid, SideKind};
