@@ -278,3 +278,56 @@ impl Particles {
         self.c.truncate(w);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    #[test]
+    fn compact_and_file_equals_retain_and_a_stable_resort() {
+        let mut s = Scene::default();
+        s.grid.nx = 7;
+        s.grid.ny = 5;
+        let g = MacGrid::from_scene(&s).unwrap();
+        let mut r = SplitMix64(9);
+        let mut p = Particles::default();
+        for k in 0..400 {
+            p.push(
+                g.width * r.next_f64(),
+                g.height * r.next_f64(),
+                k as f64,
+                -(k as f64),
+            );
+            if let Some(c) = p.c.last_mut() {
+                *c = [k as f64, 1.0, 2.0, 3.0];
+            }
+        }
+        p.sort_by_cell(&g);
+        let keep: Vec<bool> = (0..p.len()).map(|_| r.next_f64() > 0.2).collect();
+        let added = [0usize, 3, 4, 17, 34];
+        let mut reference = p.clone();
+        for q in [&mut p, &mut reference] {
+            for (m, &c) in added.iter().enumerate() {
+                let (i, j) = (c % g.nx, c / g.nx);
+                q.push(
+                    (i as f64 + 0.5) * g.dx,
+                    (j as f64 + 0.5) * g.dy,
+                    1e3 + m as f64,
+                    0.0,
+                );
+            }
+        }
+        p.compact_and_file(&keep, &added);
+        let mut keep_all = keep.clone();
+        keep_all.extend([true; 5]);
+        reference.retain(&keep_all);
+        reference.sort_by_cell(&g);
+        assert_eq!(p.x, reference.x);
+        assert_eq!(p.y, reference.y);
+        assert_eq!(p.u, reference.u);
+        assert_eq!(p.v, reference.v);
+        assert_eq!(p.c, reference.c);
+        assert_eq!(p.cell_start, reference.cell_start);
+    }
+}
