@@ -90,10 +90,11 @@ impl Particles {
         self.c.push([0.0; 4]);
     }
 
-    /// Reserve room for `extra` more particles in every array, the sort's scratch included, so
-    /// that a count that stays within it never reallocates (the step allocates nothing).
-    pub fn reserve(&mut self, extra: usize) {
-        let total = self.len() + extra;
+    /// Reserve room for a quarter more particles (plus 64) in every array, the sort's scratch
+    /// included, so that a count drifting within it never reallocates (the step allocates
+    /// nothing; the cavity count stays within +-4% over 100k steps).
+    pub fn reserve_headroom(&mut self) {
+        let total = self.len() + self.len() / 4 + 64;
         let more = |len: usize| total.saturating_sub(len);
         self.x.reserve(more(self.x.len()));
         self.y.reserve(more(self.y.len()));

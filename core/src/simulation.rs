@@ -204,8 +204,7 @@ impl Simulation {
             }
         }
         parts.sort_by_cell(&grid);
-        // headroom for the count to drift (measured within +-4% over 100k cavity steps)
-        parts.reserve(parts.len() / 4 + 64);
+        parts.reserve_headroom();
         let mut u = vec![0.0; grid.n_u()];
         let mut v = vec![0.0; grid.n_v()];
         for (k, x) in u.iter_mut().enumerate() {
@@ -282,7 +281,7 @@ impl Simulation {
         }
         sim.parts = cp.particles.clone();
         sim.parts.sort_by_cell(&sim.grid);
-        sim.parts.reserve(sim.parts.len() / 4 + 64);
+        sim.parts.reserve_headroom();
         sim.u.clone_from(&cp.u);
         sim.v.clone_from(&cp.v);
         sim.p.clone_from(&cp.p);

@@ -72,8 +72,7 @@ impl Workspace {
             dv: vec![0.0; grid.n_v()],
             u_pre: vec![0.0; grid.n_u()],
             v_pre: vec![0.0; grid.n_v()],
-            // the seeded count plus the particles' headroom (see Simulation::new)
-            keep: Vec::with_capacity(k * k * grid.n_cells() * 5 / 4 + 64),
+            keep: Vec::new(),
             empty: Vec::with_capacity(grid.n_cells().min(1 << 12)),
             mps: viscous::mps::MpsConstants::new(grid.h() / k as f64),
             pu: Vec::new(),
@@ -544,6 +543,8 @@ impl Simulation {
             (exits(g.left), exits(g.right), exits(g.bottom), exits(g.top));
         let crate::particles::Particles { x, y, u, v, .. } = &mut self.parts;
         self.ws.keep.clear();
+        // as much room as the particle arrays (their headroom): no reallocation per step
+        self.ws.keep.reserve(x.capacity());
         self.ws.keep.resize(x.len(), true);
         let gone: usize = (
             x.par_iter_mut(),
@@ -598,6 +599,7 @@ impl Simulation {
         let cap = 2 * self.k * self.k;
         let n = self.parts.len();
         self.ws.keep.clear();
+        self.ws.keep.reserve(self.parts.x.capacity());
         self.ws.keep.resize(n, true);
         let mut removed = false;
         let mut empty = std::mem::take(&mut self.ws.empty);

@@ -687,8 +687,16 @@ impl<'a> Ctx<'a> {
     }
 
     /// `(I_mirror(new), I_copy(delta), info)` at a particle; `delta` only if `with_delta`.
+    /// `memo` carries the divfree scheme's per-cell work between calls (any memo gives the same
+    /// values; a fresh one for a single point).
     #[inline]
-    fn sample(&self, x: f64, y: f64, with_delta: bool) -> ([f64; 2], [f64; 2], G2pInfo) {
+    fn sample(
+        &self,
+        x: f64,
+        y: f64,
+        with_delta: bool,
+        memo: &mut DivfreeCache,
+    ) -> ([f64; 2], [f64; 2], G2pInfo) {
         let (x, y) = self.wrap(x, y);
         let scalar = match self.scheme {
             G2pScheme::Bilinear => Scalar::Bilinear,
@@ -696,9 +704,7 @@ impl<'a> Ctx<'a> {
             G2pScheme::RbfBubble => Scalar::Bubble,
             G2pScheme::AnisoBubble => Scalar::Aniso,
             G2pScheme::Bicubic => Scalar::Bicubic,
-            G2pScheme::Divfree => {
-                return self.sample_divfree(x, y, with_delta, &mut DivfreeCache::default());
-            }
+            G2pScheme::Divfree => return self.sample_divfree(x, y, with_delta, memo),
             G2pScheme::MacLinear => {
                 let g = self.grid;
                 let l = pressure_cell(g, x, y);
@@ -737,23 +743,6 @@ impl<'a> Ctx<'a> {
         (nv, dv, info)
     }
 
-    /// [`Ctx::sample`], with the per-cell work of the divfree scheme memoised in `cache`.
-    #[inline]
-    fn sample_cached(
-        &self,
-        x: f64,
-        y: f64,
-        with_delta: bool,
-        cache: &mut DivfreeCache,
-    ) -> ([f64; 2], [f64; 2], G2pInfo) {
-        if self.scheme == G2pScheme::Divfree {
-            let (x, y) = self.wrap(x, y);
-            self.sample_divfree(x, y, with_delta, cache)
-        } else {
-            self.sample(x, y, with_delta)
-        }
-    }
-
     fn sample_divfree(
         &self,
         x: f64,
@@ -771,13 +760,16 @@ impl<'a> Ctx<'a> {
             }
             cache.eps = [None; 4];
         }
-        let (eps, fallback) = match (self.rule, divfree_test_corner(g, &l)) {
-            (EpsRule::Optimum, Some((ti, tj))) => {
-                let slot = ((ti - l.ci) + 2 * (tj - l.cj)) as usize;
-                *cache.eps[slot]
-                    .get_or_insert_with(|| divfree_eps_at(g, &self.un, &self.vn, ti, tj))
-            }
-            _ => divfree_eps(g, &self.un, &self.vn, &l, self.rule),
+        let (eps, fallback) = match self.rule {
+            EpsRule::Optimum => match divfree_test_corner(g, &l) {
+                Some((ti, tj)) => {
+                    let slot = ((ti - l.ci) + 2 * (tj - l.cj)) as usize;
+                    *cache.eps[slot]
+                        .get_or_insert_with(|| divfree_eps_at(g, &self.un, &self.vn, ti, tj))
+                }
+                None => (0.0, true),
+            },
+            rule => divfree_eps(g, &self.un, &self.vn, &l, rule),
         };
         let b = divfree::basis_at(l.xi, l.eta, if eps == 0.0 { 0 } else { 2 });
         let (cu, cv) = cache.new;
@@ -871,7 +863,7 @@ pub fn g2p(
         .into_par_iter()
         .with_min_len(1024)
         .map_init(DivfreeCache::default, |cache, (&x, &y, u, v)| {
-            let (n, d, info) = ctx.sample_cached(x, y, with_delta, cache);
+            let (n, d, info) = ctx.sample(x, y, with_delta, cache);
             let mut nu = pic * n[0];
             let mut nv = pic * n[1];
             if with_delta {
@@ -900,7 +892,7 @@ pub fn velocity_at(
     eps: EpsSpec,
 ) -> [f64; 2] {
     let ctx = Ctx::new(grid, new, new, scheme, eps);
-    ctx.sample(x, y, false).0
+    ctx.sample(x, y, false, &mut DivfreeCache::default()).0
 }
 
 /// max |div| of the scheme's interpolant of `new` at the 4 points (+-1/4, +-1/4) (offsets
@@ -1346,10 +1338,9 @@ pub(crate) mod tests {
             for _ in 0..200 {
                 let (x, y) = (0.05 + 1.1 * r.next_f64(), 0.05 + 0.9 * r.next_f64());
                 let h = 1e-6;
-                let fd = (ctx.sample(x + h, y, false).0[0] - ctx.sample(x - h, y, false).0[0])
-                    / (2.0 * h)
-                    + (ctx.sample(x, y + h, false).0[1] - ctx.sample(x, y - h, false).0[1])
-                        / (2.0 * h);
+                let at = |x, y| ctx.sample(x, y, false, &mut DivfreeCache::default()).0;
+                let fd = (at(x + h, y)[0] - at(x - h, y)[0]) / (2.0 * h)
+                    + (at(x, y + h)[1] - at(x, y - h)[1]) / (2.0 * h);
                 let an = ctx.divergence(x, y);
                 // skip points within h of a cell edge of either component grid or a ring switch
                 if (an - fd).abs() > 1e-5 * (1.0 + an.abs()) {

@@ -40,6 +40,8 @@ enum Image {
 /// One block's band of padded rows: `[sum w u, sum w]` per node, u-grid then v-grid.
 #[derive(Debug, Default)]
 struct Band {
+    /// The block's cell rows (its particles).
+    rows: std::ops::Range<usize>,
     /// First logical row of the band (may be negative: a ghost row).
     row0: isize,
     u: Vec<[f64; 2]>,
@@ -202,15 +204,13 @@ pub fn p2g(
         ws.images = image_rules(grid);
         ws.bands = (0..BLOCKS)
             .map(|b| {
-                let (r0, r1) = (
-                    (b * rows_per_block).min(ny) as isize,
-                    ((b + 1) * rows_per_block).min(ny) as isize,
-                );
-                let rows = (r1 - r0) as usize + 2 * PAD + 1;
+                let rows = (b * rows_per_block).min(ny)..((b + 1) * rows_per_block).min(ny);
+                let n_rows = rows.len() + 2 * PAD + 1;
                 Band {
-                    row0: r0 - p,
-                    u: vec![[0.0; 2]; rows * lu.stride],
-                    v: vec![[0.0; 2]; rows * lv.stride],
+                    row0: rows.start as isize - p,
+                    rows,
+                    u: vec![[0.0; 2]; n_rows * lu.stride],
+                    v: vec![[0.0; 2]; n_rows * lv.stride],
                 }
             })
             .collect();
@@ -232,15 +232,11 @@ pub fn p2g(
         }
     };
     let images = &ws.images;
-    ws.bands.par_iter_mut().enumerate().for_each(|(b, band)| {
+    ws.bands.par_iter_mut().for_each(|band| {
         band.u.iter_mut().for_each(|x| *x = [0.0; 2]);
         band.v.iter_mut().for_each(|x| *x = [0.0; 2]);
-        let (r0, r1) = (
-            (b * rows_per_block).min(ny),
-            ((b + 1) * rows_per_block).min(ny),
-        );
         let row0 = band.row0;
-        for q in parts.cell_start[r0 * nx]..parts.cell_start[r1 * nx] {
+        for q in parts.cell_start[band.rows.start * nx]..parts.cell_start[band.rows.end * nx] {
             let (x, y, pu, pv) = (parts.x[q], parts.y[q], parts.u[q], parts.v[q]);
             // affine parts in index units, [x, y] components
             let (gu, gv) = if affine {
