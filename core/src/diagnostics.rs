@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// One diagnostics record. CSV header, websocket records and result.json `last` use these names.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 pub struct Diagnostics {
     pub step: u64,
     /// Time after the step, T.
@@ -18,10 +19,12 @@ pub struct Diagnostics {
     /// grid field, sampled at 4 points per cell), 1/T: the mass-preservation measure.
     /// NaN (JSON null) on steps where it was not computed.
     #[serde(deserialize_with = "f64_or_nan")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<f64>))]
     pub div_particle_max: f64,
     /// max |u_g^{n+1} - u_g^n| / dt, L/T^2 (window means per unit time with `average_over`;
     /// NaN (JSON null) before two windows are complete).
     #[serde(deserialize_with = "f64_or_nan")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<f64>))]
     pub steady_residual: f64,
     /// dt max|u| / h.
     pub cfl: f64,
@@ -91,6 +94,7 @@ impl Diagnostics {
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     Succeeded,
@@ -100,6 +104,7 @@ pub enum Status {
 
 /// Why a run did not succeed (typed, stable snake_case codes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Reason {
     /// Non-finite or exploding values.
@@ -116,6 +121,7 @@ pub enum Reason {
 
 /// Why a successful run stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum StopCause {
     EndTime,

@@ -3,45 +3,7 @@
 
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde::Serialize;
-use utoipa::ToSchema;
-
-/// One problem with a submitted scene, by JSON pointer.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, ToSchema)]
-pub struct FieldError {
-    /// RFC 6901 JSON pointer of the offending field, e.g. `/grid/nx`.
-    pub pointer: String,
-    pub message: String,
-    /// The offending value (null when missing).
-    #[schema(value_type = Object)]
-    pub value: serde_json::Value,
-}
-
-impl From<mlemp_core::SceneError> for FieldError {
-    fn from(e: mlemp_core::SceneError) -> Self {
-        FieldError {
-            pointer: e.pointer,
-            message: e.message,
-            value: e.value,
-        }
-    }
-}
-
-/// RFC 9457 problem details.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct Problem {
-    /// `urn:mlemp:problem:<code>`.
-    #[serde(rename = "type")]
-    pub type_: String,
-    pub title: String,
-    pub status: u16,
-    pub detail: String,
-    /// Stable snake_case error code.
-    pub code: String,
-    /// Every scene error (validation failures).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub errors: Vec<FieldError>,
-}
+pub use mlemp_api::{FieldError, Problem};
 
 /// An API error.
 #[derive(Debug, Clone)]
