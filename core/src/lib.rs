@@ -9,6 +9,7 @@ pub mod cholesky;
 pub mod diagnostics;
 pub mod fields;
 pub mod format;
+pub mod geometry;
 pub mod grid;
 pub mod interp;
 pub mod metrics;

@@ -3,6 +3,8 @@
 //!
 //! Nothing here reads files at run time: the tables are compiled in with `include_str!`.
 
+pub mod dfg;
+
 /// Ghia, Ghia & Shin (1982), Table I: u on x = 0.5 (`y,Re100,Re400,Re1000`).
 pub const GHIA_U_CSV: &str = include_str!("data/ghia1982_u_vertical.csv");
 /// Ghia et al. (1982), Table II: v on y = 0.5 (`x,Re100,Re400,Re1000`).

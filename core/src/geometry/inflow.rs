@@ -1,0 +1,436 @@
+//! The time-dependent amplitude of an inflow (issue 14, item 4): the scale factor `U(t)`
+//! (L/T) of the inflow profile.
+//!
+//! JSON forms (the names the rest of the project relies on):
+//! - a number: constant `U` (as inflows were before issue 14);
+//! - `{"ramp": {"to": U, "over": T}}`: `U(t) = U min(1, t / T)`, from rest;
+//! - `{"sine": {"amplitude": A, "omega": w, "phase": phi, "offset": c}}`:
+//!   `U(t) = A sin(w t + phi) + c` (w in rad/T, phi in rad);
+//! - `{"table": [[t, U], ...]}`: linear between rows, the first value before the first row and
+//!   the last after the last row (times strictly increasing).
+//!
+//! Owns: evaluation, validation and the extremes over an interval. Must not depend on the
+//! scene or the grid (the scene wires it into its boundaries and prefixes the pointers).
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use serde::de::{self, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::Value;
+
+use crate::scene::SceneError;
+
+/// A linear ramp from 0 to `to` over `over`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ramp {
+    /// The amplitude reached at `t = over` and kept after, L/T.
+    pub to: f64,
+    /// Duration of the ramp, T (> 0).
+    pub over: f64,
+}
+
+/// `A sin(omega t + phase) + offset`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sine {
+    /// A, L/T.
+    pub amplitude: f64,
+    /// Angular frequency omega, rad/T.
+    pub omega: f64,
+    /// Phase phi, rad. Default: 0.
+    #[serde(default)]
+    pub phase: f64,
+    /// Offset c, L/T. Default: 0.
+    #[serde(default)]
+    pub offset: f64,
+}
+
+/// The inflow amplitude `U(t)`, L/T.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Amplitude {
+    /// Constant.
+    Constant(f64),
+    /// Linear ramp from rest.
+    Ramp(Ramp),
+    /// Sinusoid.
+    Sine(Sine),
+    /// Piecewise-linear table of `[t, U]` rows.
+    Table(Vec<[f64; 2]>),
+}
+
+/// The object forms, externally tagged.
+#[derive(Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum Varying {
+    Ramp(Ramp),
+    Sine(Sine),
+    Table(Vec<[f64; 2]>),
+}
+
+impl Serialize for Amplitude {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Amplitude::Constant(u) => s.serialize_f64(*u),
+            Amplitude::Ramp(r) => Varying::Ramp(*r).serialize(s),
+            Amplitude::Sine(w) => Varying::Sine(*w).serialize(s),
+            Amplitude::Table(t) => Varying::Table(t.clone()).serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Amplitude {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Amplitude, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Amplitude;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or one of {\"ramp\": ...}, {\"sine\": ...}, {\"table\": ...}")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Amplitude, E> {
+                Ok(Amplitude::Constant(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Amplitude, E> {
+                Ok(Amplitude::Constant(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Amplitude, E> {
+                Ok(Amplitude::Constant(v as f64))
+            }
+            fn visit_map<M: MapAccess<'de>>(self, m: M) -> Result<Amplitude, M::Error> {
+                let v = Varying::deserialize(de::value::MapAccessDeserializer::new(m))?;
+                Ok(match v {
+                    Varying::Ramp(r) => Amplitude::Ramp(r),
+                    Varying::Sine(s) => Amplitude::Sine(s),
+                    Varying::Table(t) => Amplitude::Table(t),
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+fn error(
+    pointer: impl Into<String>,
+    message: impl Into<String>,
+    value: impl Serialize,
+) -> SceneError {
+    SceneError {
+        pointer: pointer.into(),
+        message: message.into(),
+        value: serde_json::to_value(value).unwrap_or(Value::Null),
+    }
+}
+
+impl Amplitude {
+    /// `U(t)`, L/T, at time `t` (T).
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Amplitude::Constant(u) => *u,
+            Amplitude::Ramp(r) => r.to * (t / r.over).clamp(0.0, 1.0),
+            Amplitude::Sine(s) => s.amplitude * (s.omega * t + s.phase).sin() + s.offset,
+            Amplitude::Table(rows) => {
+                let Some(first) = rows.first() else {
+                    return 0.0;
+                };
+                if t <= first[0] {
+                    return first[1];
+                }
+                for w in rows.windows(2) {
+                    let ([t0, u0], [t1, u1]) = (w[0], w[1]);
+                    if t <= t1 {
+                        return u0 + (u1 - u0) * (t - t0) / (t1 - t0);
+                    }
+                }
+                rows[rows.len() - 1][1]
+            }
+        }
+    }
+
+    /// Every problem of the amplitude, pointers relative to it (`/ramp/over`, `/table/2/0`).
+    pub fn validate(&self) -> Vec<SceneError> {
+        let mut e = Vec::new();
+        let finite = |e: &mut Vec<SceneError>, p: &str, v: f64| {
+            if !v.is_finite() {
+                e.push(error(p, "must be a finite number", v));
+            }
+        };
+        match self {
+            Amplitude::Constant(u) => finite(&mut e, "", *u),
+            Amplitude::Ramp(r) => {
+                finite(&mut e, "/ramp/to", r.to);
+                if !(r.over.is_finite() && r.over > 0.0) {
+                    e.push(error(
+                        "/ramp/over",
+                        "must be a finite duration greater than 0",
+                        r.over,
+                    ));
+                }
+            }
+            Amplitude::Sine(s) => {
+                finite(&mut e, "/sine/amplitude", s.amplitude);
+                finite(&mut e, "/sine/omega", s.omega);
+                finite(&mut e, "/sine/phase", s.phase);
+                finite(&mut e, "/sine/offset", s.offset);
+            }
+            Amplitude::Table(rows) => {
+                if rows.is_empty() {
+                    e.push(error("/table", "needs at least one [t, U] row", rows));
+                }
+                for (k, r) in rows.iter().enumerate() {
+                    finite(&mut e, &format!("/table/{k}/0"), r[0]);
+                    finite(&mut e, &format!("/table/{k}/1"), r[1]);
+                    if k > 0
+                        && r[0].is_finite()
+                        && rows[k - 1][0].is_finite()
+                        && r[0] <= rows[k - 1][0]
+                    {
+                        e.push(error(
+                            format!("/table/{k}/0"),
+                            format!(
+                                "times must increase (row {} has t = {})",
+                                k - 1,
+                                rows[k - 1][0]
+                            ),
+                            r[0],
+                        ));
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    /// The minimum of `U` over `[0, t_end]` and a time where it is attained (exact: the
+    /// piecewise-linear forms at their breakpoints and the interval ends; the sine at the ends
+    /// and at the first phase `w t + phi = -sign(A) pi / 2 + 2 pi k` inside the interval).
+    /// Call on a valid amplitude with `t_end >= 0`.
+    pub fn minimum(&self, t_end: f64) -> (f64, f64) {
+        let mut candidates = vec![0.0, t_end];
+        match self {
+            Amplitude::Constant(_) => {}
+            Amplitude::Ramp(r) => candidates.push(r.over.min(t_end)),
+            Amplitude::Table(rows) => {
+                candidates.extend(rows.iter().map(|r| r[0]).filter(|&t| t > 0.0 && t < t_end))
+            }
+            Amplitude::Sine(s) => {
+                if s.omega != 0.0 && s.amplitude != 0.0 {
+                    // phases swept over [0, t_end], and the phase of the sinusoid's minimum
+                    let (a, b) = (s.phase, s.omega * t_end + s.phase);
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    let target = -s.amplitude.signum() * 0.5 * PI;
+                    let k = ((lo - target) / (2.0 * PI)).ceil();
+                    let theta = target + 2.0 * PI * k;
+                    if theta <= hi {
+                        candidates.push(((theta - s.phase) / s.omega).clamp(0.0, t_end));
+                        // the analytic value, free of the round-off of evaluating at the time
+                        return (
+                            s.offset - s.amplitude.abs(),
+                            *candidates.last().unwrap_or(&0.0),
+                        );
+                    }
+                }
+            }
+        }
+        candidates
+            .into_iter()
+            .map(|t| (self.at(t), t))
+            .fold((f64::INFINITY, 0.0), |m, c| if c.0 < m.0 { c } else { m })
+    }
+
+    /// An error (pointer relative to the amplitude, i.e. `""`) when `U` falls below 0 somewhere
+    /// in `[0, t_end]` (T): an inflow must not turn into an outflow.
+    pub fn check_non_negative(&self, t_end: f64) -> Option<SceneError> {
+        let (u, t) = self.minimum(t_end);
+        (u < 0.0).then(|| {
+            error(
+                "",
+                format!("the inflow amplitude falls to {u} at t = {t} within [0, {t_end}]; it must stay >= 0"),
+                self,
+            )
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn parse(v: Value) -> Result<Amplitude, (String, String)> {
+        serde_path_to_error::deserialize::<_, Amplitude>(v)
+            .map_err(|e| (e.path().to_string(), e.inner().to_string()))
+    }
+
+    #[test]
+    fn all_forms_deserialize_and_round_trip() {
+        let forms = [
+            json!(0.2),
+            json!(1),
+            json!({"ramp": {"to": 1.5, "over": 1.0}}),
+            json!({"sine": {"amplitude": 0.5, "omega": 6.0, "phase": 0.1, "offset": 1.0}}),
+            json!({"table": [[0.0, 0.0], [1.0, 2.0], [3.0, 2.0]]}),
+        ];
+        for f in forms {
+            let a = parse(f.clone()).unwrap();
+            let back = serde_json::to_value(&a).unwrap();
+            assert_eq!(parse(back).unwrap(), a, "{f}");
+        }
+        assert_eq!(parse(json!(1)).unwrap(), Amplitude::Constant(1.0));
+        let s = parse(json!({"sine": {"amplitude": 2.0, "omega": 1.0}})).unwrap();
+        assert_eq!(
+            s,
+            Amplitude::Sine(Sine {
+                amplitude: 2.0,
+                omega: 1.0,
+                phase: 0.0,
+                offset: 0.0
+            })
+        );
+    }
+
+    #[test]
+    fn bad_forms_name_the_field() {
+        let (path, msg) =
+            parse(json!({"ramp": {"to": 1.0, "over": 1.0, "from": 0.0}})).unwrap_err();
+        assert_eq!(path, "ramp.from");
+        assert!(msg.contains("unknown field `from`"), "{msg}");
+        let (_, msg) = parse(json!({"square": {}})).unwrap_err();
+        assert!(msg.contains("unknown variant `square`"), "{msg}");
+        let (path, _) = parse(json!({"table": [[0.0, 1.0], [1.0]]})).unwrap_err();
+        assert_eq!(path, "table[1]");
+        let (_, msg) = parse(json!("fast")).unwrap_err();
+        assert!(msg.contains("a number or one of"), "{msg}");
+    }
+
+    #[test]
+    fn evaluation() {
+        let ramp = Amplitude::Ramp(Ramp { to: 1.5, over: 2.0 });
+        assert_eq!(
+            [ramp.at(0.0), ramp.at(1.0), ramp.at(2.0), ramp.at(9.0)],
+            [0.0, 0.75, 1.5, 1.5]
+        );
+        let sine = Amplitude::Sine(Sine {
+            amplitude: 2.0,
+            omega: PI,
+            phase: 0.5 * PI,
+            offset: 1.0,
+        });
+        assert!((sine.at(0.0) - 3.0).abs() < 1e-15 && (sine.at(1.0) + 1.0).abs() < 1e-15);
+        let table = Amplitude::Table(vec![[1.0, 0.0], [2.0, 4.0], [4.0, 1.0]]);
+        assert_eq!(
+            [
+                table.at(0.0),
+                table.at(1.5),
+                table.at(3.0),
+                table.at(4.0),
+                table.at(10.0)
+            ],
+            [0.0, 2.0, 2.5, 1.0, 1.0]
+        );
+        assert_eq!(Amplitude::Constant(0.3).at(5.0), 0.3);
+    }
+
+    #[test]
+    fn validation_pointers() {
+        let p =
+            |a: Amplitude| -> Vec<String> { a.validate().into_iter().map(|e| e.pointer).collect() };
+        assert_eq!(
+            p(Amplitude::Ramp(Ramp { to: 1.0, over: 0.0 })),
+            ["/ramp/over"]
+        );
+        assert_eq!(
+            p(Amplitude::Table(vec![
+                [0.0, 1.0],
+                [2.0, f64::NAN],
+                [1.0, 1.0]
+            ])),
+            ["/table/1/1", "/table/2/0"]
+        );
+        assert_eq!(p(Amplitude::Table(vec![])), ["/table"]);
+        assert_eq!(
+            p(Amplitude::Sine(Sine {
+                amplitude: 1.0,
+                omega: f64::INFINITY,
+                phase: 0.0,
+                offset: 0.0
+            })),
+            ["/sine/omega"]
+        );
+        assert!(p(Amplitude::Constant(0.2)).is_empty());
+    }
+
+    #[test]
+    fn ramp_and_table_minimum_is_exact() {
+        assert!(
+            Amplitude::Ramp(Ramp { to: 1.0, over: 1.0 })
+                .check_non_negative(5.0)
+                .is_none()
+        );
+        let down = Amplitude::Ramp(Ramp {
+            to: -1.0,
+            over: 4.0,
+        });
+        assert_eq!(down.minimum(2.0), (-0.5, 2.0));
+        assert!(down.check_non_negative(2.0).is_some());
+        // dips below zero between t = 1 and t = 3 only
+        let t = Amplitude::Table(vec![[0.0, 1.0], [2.0, -1.0], [4.0, 1.0]]);
+        assert_eq!(t.minimum(10.0), (-1.0, 2.0));
+        assert_eq!(t.minimum(1.0), (0.0, 1.0));
+        assert!(t.check_non_negative(1.0).is_none());
+        let e = t.check_non_negative(1.5).unwrap();
+        assert_eq!(e.pointer, "");
+        assert!(e.message.contains("-0.5 at t = 1.5"), "{}", e.message);
+        assert!(Amplitude::Constant(-0.1).check_non_negative(0.0).is_some());
+    }
+
+    #[test]
+    fn sine_minimum_is_analytic() {
+        // 0.5 sin(2 t) + 0.4: minimum -0.1 at 2 t = 3 pi / 2, i.e. t = 2.356...
+        let s = Amplitude::Sine(Sine {
+            amplitude: 0.5,
+            omega: 2.0,
+            phase: 0.0,
+            offset: 0.4,
+        });
+        assert!(
+            s.check_non_negative(2.0).is_none(),
+            "min on [0, 2] is at t = 2: {:?}",
+            s.minimum(2.0)
+        );
+        assert!((s.minimum(2.0).0 - (0.5 * 4f64.sin() + 0.4)).abs() < 1e-15);
+        let (u, t) = s.minimum(3.0);
+        assert!(
+            (u + 0.1).abs() < 1e-15 && (t - 0.75 * PI).abs() < 1e-15,
+            "{u} {t}"
+        );
+        assert!(s.check_non_negative(3.0).is_some());
+        // negative amplitude and negative omega: -0.5 sin(-t + 1) + 0.5 >= 0 always, = 0 at a minimum
+        let n = Amplitude::Sine(Sine {
+            amplitude: -0.5,
+            omega: -1.0,
+            phase: 1.0,
+            offset: 0.5,
+        });
+        assert_eq!(n.minimum(10.0).0, 0.0);
+        assert!(n.check_non_negative(10.0).is_none());
+        // brute force agrees on a dense sample
+        for (a, w, ph, c, te) in [
+            (1.0, 3.0, 0.2, 0.9, 1.7),
+            (-2.0, 0.5, -1.0, 0.0, 0.3),
+            (0.7, -4.0, 2.0, 0.1, 6.0),
+        ] {
+            let s = Amplitude::Sine(Sine {
+                amplitude: a,
+                omega: w,
+                phase: ph,
+                offset: c,
+            });
+            let brute = (0..=100_000)
+                .map(|k| s.at(te * k as f64 / 100_000.0))
+                .fold(f64::INFINITY, f64::min);
+            let (m, _) = s.minimum(te);
+            assert!(m <= brute + 1e-15 && brute - m < 1e-8, "{m} {brute}");
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! Geometry of the solids: shapes as signed distance functions, the fluid fractions of the
+//! cells and faces of the MAC grid they cut, and the time-dependent inflow amplitude.
+//!
+//! Owns: pure geometry and boundary-data functions. Must not depend on the particles or the
+//! solver.
+
+pub mod fraction;
+pub mod inflow;
+pub mod shape;
