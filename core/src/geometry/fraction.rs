@@ -1146,14 +1146,15 @@ mod tests {
         let f = Fractions::compute(&u, &g, FractionRule::Exact);
         let solid = 2.0 * PI * r * r - lens;
         // only pieces of 1/64 cell side where both circles cross are classified by their centre
+        // (5-7 cells per diameter here would be coarse; this grid has 20)
         let rel = (1.0 - f.fluid_area() - solid).abs() / solid;
-        eprintln!("union area error {rel:e}");
-        assert!(rel < 1e-4, "{rel:e}");
+        // measured 8.8e-7
+        assert!(rel < 1.8e-6, "{rel:e}");
         // the surface inside the other disc is dropped: 2 (2 pi - 2 acos(d / 2r)) r, to chord error
         let outer = 2.0 * r * (2.0 * PI - 2.0 * (d / (2.0 * r)).acos());
         let rel_l = (f.surface_length() - outer).abs() / outer;
-        eprintln!("union surface length error {rel_l:e}");
-        assert!(rel_l < 1e-3);
+        // measured 4.47e-4 (the chord error at 20 cells per D)
+        assert!(rel_l < 9e-4, "{rel_l:e}");
         assert_closed(&f, 1e-14);
     }
 
