@@ -203,9 +203,20 @@ impl Amplitude {
 
     /// The minimum of `U` over `[0, t_end]` and a time where it is attained (exact: the
     /// piecewise-linear forms at their breakpoints and the interval ends; the sine at the ends
-    /// and at the first phase `w t + phi = -sign(A) pi / 2 + 2 pi k` inside the interval).
-    /// Call on a valid amplitude with `t_end >= 0`.
+    /// and at the first phase `w t + phi = -sign(A) pi / 2 + 2 pi k` inside the interval,
+    /// where it is `c - |A|`). Call on a valid amplitude with `t_end >= 0`.
     pub fn minimum(&self, t_end: f64) -> (f64, f64) {
+        self.extreme(t_end, 1.0)
+    }
+
+    /// The maximum of `U` over `[0, t_end]` and a time where it is attained (as
+    /// [`Amplitude::minimum`]; the sine's is `c + |A|`): the speed the adaptive dt must allow.
+    pub fn maximum(&self, t_end: f64) -> (f64, f64) {
+        self.extreme(t_end, -1.0)
+    }
+
+    /// Minimum of `sign * U` (sign 1: the minimum, -1: the maximum), returned as U.
+    fn extreme(&self, t_end: f64, sign: f64) -> (f64, f64) {
         let mut candidates = vec![0.0, t_end];
         match self {
             Amplitude::Constant(_) => {}
@@ -215,19 +226,16 @@ impl Amplitude {
             }
             Amplitude::Sine(s) => {
                 if s.omega != 0.0 && s.amplitude != 0.0 {
-                    // phases swept over [0, t_end], and the phase of the sinusoid's minimum
+                    // phases swept over [0, t_end], and the phase of the wanted extreme
                     let (a, b) = (s.phase, s.omega * t_end + s.phase);
                     let (lo, hi) = (a.min(b), a.max(b));
-                    let target = -s.amplitude.signum() * 0.5 * PI;
+                    let target = -sign * s.amplitude.signum() * 0.5 * PI;
                     let k = ((lo - target) / (2.0 * PI)).ceil();
                     let theta = target + 2.0 * PI * k;
                     if theta <= hi {
-                        candidates.push(((theta - s.phase) / s.omega).clamp(0.0, t_end));
-                        // the analytic value, free of the round-off of evaluating at the time
-                        return (
-                            s.offset - s.amplitude.abs(),
-                            *candidates.last().unwrap_or(&0.0),
-                        );
+                        let t = ((theta - s.phase) / s.omega).clamp(0.0, t_end);
+                        // the analytic value, free of the round-off of evaluating at t
+                        return (s.offset - sign * s.amplitude.abs(), t);
                     }
                 }
             }
@@ -235,7 +243,9 @@ impl Amplitude {
         candidates
             .into_iter()
             .map(|t| (self.at(t), t))
-            .fold((f64::INFINITY, 0.0), |m, c| if c.0 < m.0 { c } else { m })
+            .fold((f64::INFINITY * sign, 0.0), |m, c| {
+                if sign * c.0 < sign * m.0 { c } else { m }
+            })
     }
 
     /// An error (pointer relative to the amplitude, i.e. `""`) when `U` falls below 0 somewhere
@@ -382,6 +392,76 @@ mod tests {
         assert_eq!(e.pointer, "");
         assert!(e.message.contains("-0.5 at t = 1.5"), "{}", e.message);
         assert!(Amplitude::Constant(-0.1).check_non_negative(0.0).is_some());
+    }
+
+    #[test]
+    fn maximum_bounds_the_speed() {
+        let s = Amplitude::Sine(Sine {
+            amplitude: -0.5,
+            omega: 2.0,
+            phase: 0.0,
+            offset: 1.0,
+        });
+        // -0.5 sin(2 t) + 1 peaks at 1.5 where 2 t = 3 pi / 2
+        let (u, t) = s.maximum(3.0);
+        assert!(
+            (u - 1.5).abs() < 1e-15 && (t - 0.75 * PI).abs() < 1e-15,
+            "{u} {t}"
+        );
+        assert_eq!(
+            s.maximum(0.5).0,
+            s.at(0.0),
+            "not reached: the start is the largest"
+        );
+        let t = Amplitude::Table(vec![[0.0, 1.0], [2.0, 3.0], [4.0, 0.0]]);
+        assert_eq!(t.maximum(10.0), (3.0, 2.0));
+        assert_eq!(t.maximum(1.0), (2.0, 1.0));
+        assert_eq!(
+            Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).maximum(1.0),
+            (0.5, 1.0)
+        );
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn extremes_match_a_dense_sample(
+            a in -2.0f64..2.0, w in -6.0f64..6.0, ph in -4.0f64..4.0, c in -1.0f64..1.0,
+            te in 0.0f64..5.0,
+            rows in proptest::collection::vec((0.01f64..1.0, -1.0f64..1.0), 1..6),
+        ) {
+            let mut t = -0.5;
+            let table: Vec<[f64; 2]> = rows.iter().map(|&(dt, u)| { t += dt; [t, u] }).collect();
+            let forms = [
+                Amplitude::Sine(Sine { amplitude: a, omega: w, phase: ph, offset: c }),
+                Amplitude::Table(table),
+                Amplitude::Ramp(Ramp { to: a, over: 0.1 + ph.abs() }),
+            ];
+            for f in forms {
+                let n = 20_000;
+                // a dense sample plus the breakpoints (there a piecewise-linear form peaks)
+                let mut times: Vec<f64> = (0..=n).map(|k| te * (k as f64 / n as f64)).collect();
+                match &f {
+                    Amplitude::Table(rows) => times.extend(rows.iter().map(|r| r[0])),
+                    Amplitude::Ramp(r) => times.push(r.over),
+                    _ => {}
+                }
+                let samples: Vec<f64> = times
+                    .into_iter()
+                    .filter(|t| (0.0..=te).contains(t))
+                    .map(|t| f.at(t))
+                    .collect();
+                let lo = samples.iter().cloned().fold(f64::INFINITY, f64::min);
+                let hi = samples.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let (m, tm) = f.minimum(te);
+                let (x, tx) = f.maximum(te);
+                // the extremes bound every sample and are attained (to the sine's sampling
+                // error, A w^2 (te / n)^2 / 8 < 2e-7)
+                proptest::prop_assert!(m <= lo + 1e-12 && lo - m < 1e-6, "{f:?}: {m} {lo}");
+                proptest::prop_assert!(x >= hi - 1e-12 && x - hi < 1e-6, "{f:?}: {x} {hi}");
+                proptest::prop_assert!((0.0..=te).contains(&tm) && (0.0..=te).contains(&tx));
+                proptest::prop_assert!((f.at(tm) - m).abs() < 1e-9 && (f.at(tx) - x).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]
