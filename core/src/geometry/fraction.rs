@@ -15,9 +15,11 @@
 //!   quadratic, crossings with the polygon's edges); cut segments are the polygon edges clipped
 //!   to the cell, and for circles the chords between the exact points where the circle crosses
 //!   the cell edges (arcs longer than pi/4 split), so their total length converges to 2 pi r at
-//!   second order. Cells cut by two or more solids are split recursively (quadrants, depth
-//!   [`UNION_DEPTH`]) until one solid cuts each piece: exact unless two surfaces cross inside a
-//!   piece of the last level, which is then classified by its centre.
+//!   second order; where two surfaces cross inside a cell, the two cut chords are joined by a
+//!   short connector (O(h^2 / r)) so the cell stays closed. Cells cut by two or more solids
+//!   are split recursively (quadrants, depth [`UNION_DEPTH`]) until one solid cuts each
+//!   piece: exact unless two surfaces cross inside a piece of the last level, which is then
+//!   classified by its centre.
 //! - [`FractionRule::NodeDistance`]: everything from the signed distance at the grid nodes
 //!   (cell corners = face end nodes) with linear interpolation along the edges: face fraction
 //!   `phi+ / (phi+ - phi-)` on a face whose end nodes have opposite signs, as in Batty et al.
@@ -163,6 +165,8 @@ pub enum FractionRule {
 pub struct CutSegment {
     /// The cell (i, j) that holds it.
     pub cell: (usize, usize),
+    /// Index of the solid it bounds (in [`Union::shapes`]).
+    pub solid: usize,
     /// First endpoint, L.
     pub a: Point,
     /// Second endpoint, L (the fluid lies to the left of a -> b).
@@ -177,6 +181,7 @@ impl CutSegment {
     fn new(cell: (usize, usize), a: Point, b: Point, normal: Point) -> CutSegment {
         CutSegment {
             cell,
+            solid: 0,
             a,
             b,
             normal,
@@ -281,6 +286,7 @@ fn exact(solids: &Union, grid: &UniformGrid) -> Fractions {
         }
     }
     let mut surface = Vec::new();
+    let (mut dangling_starts, mut dangling_ends) = (Vec::new(), Vec::new());
     for (k, s) in solids.shapes.iter().enumerate() {
         for seg in shape_surface(s, grid) {
             // keep the parts that no other solid covers
@@ -298,11 +304,53 @@ fn exact(solids: &Union, grid: &UniformGrid) -> Fractions {
             for (t0, t1) in complement(merge(covered)) {
                 let p = |t: f64| lerp(seg.a, seg.b, t);
                 if t1 > t0 {
-                    surface.push(CutSegment::new(seg.cell, p(t0), p(t1), seg.normal));
+                    let piece = CutSegment {
+                        solid: k,
+                        ..CutSegment::new(seg.cell, p(t0), p(t1), seg.normal)
+                    };
+                    // an end cut off by another solid: the boundary continues on that solid
+                    if t0 > 0.0 {
+                        dangling_starts.push(surface.len());
+                    }
+                    if t1 < 1.0 {
+                        dangling_ends.push(surface.len());
+                    }
+                    surface.push(piece);
                 }
             }
         }
     }
+    // Where two surfaces cross inside a cell, each chord is cut where it enters the other
+    // (true) solid, so the two chords stop O(h^2 / r) apart: join each cut end to the nearest
+    // cut start in the same cell, keeping the cell's boundary closed.
+    let mut connectors = Vec::new();
+    let mut free = dangling_starts.clone();
+    for &e in &dangling_ends {
+        let (cell, b) = (surface[e].cell, surface[e].b);
+        let dist = |k: &usize| {
+            let a = surface[*k].a;
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        };
+        let best = free
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| surface[**k].cell == cell)
+            .min_by(|x, y| dist(x.1).total_cmp(&dist(y.1)))
+            .map(|(m, _)| m);
+        if let Some(m) = best {
+            let a = surface[free.swap_remove(m)].a;
+            let len = (a[0] - b[0]).hypot(a[1] - b[1]);
+            if len > 0.0 {
+                // fluid on the left of b -> a
+                let n = [(b[1] - a[1]) / len, (a[0] - b[0]) / len];
+                connectors.push(CutSegment {
+                    solid: surface[e].solid,
+                    ..CutSegment::new(cell, b, a, n)
+                });
+            }
+        }
+    }
+    surface.extend(connectors);
     surface.sort_by_key(|s| (s.cell.1, s.cell.0));
     Fractions {
         grid: *grid,
@@ -902,7 +950,11 @@ fn node_distance(solids: &Union, grid: &UniformGrid) -> Fractions {
                     let len = (b[0] - a[0]).hypot(b[1] - a[1]);
                     if len > 0.0 {
                         let n = [(a[1] - b[1]) / len, (b[0] - a[0]) / len];
-                        surface.push(CutSegment::new((i, j), a, b, n));
+                        let solid = solids.nearest(lerp(a, b, 0.5)).1.unwrap_or(0);
+                        surface.push(CutSegment {
+                            solid,
+                            ..CutSegment::new((i, j), a, b, n)
+                        });
                     }
                 }
             }
@@ -1153,6 +1205,20 @@ mod tests {
         // the surface inside the other disc is dropped: 2 (2 pi - 2 acos(d / 2r)) r, to chord error
         let outer = 2.0 * r * (2.0 * PI - 2.0 * (d / (2.0 * r)).acos());
         let rel_l = (f.surface_length() - outer).abs() / outer;
+        // each segment names its solid: the two outer arcs are mirror images
+        let of = |k: usize| -> f64 {
+            f.surface
+                .iter()
+                .filter(|s| s.solid == k)
+                .map(|s| s.length)
+                .sum()
+        };
+        assert!(
+            (of(0) - of(1)).abs() < 1e-12 && of(0) > 0.0,
+            "{} {}",
+            of(0),
+            of(1)
+        );
         // measured 4.47e-4 (the chord error at 20 cells per D)
         assert!(rel_l < 9e-4, "{rel_l:e}");
         assert_closed(&f, 1e-14);
@@ -1236,6 +1302,25 @@ mod tests {
             let node = Fractions::compute(&u, &g, FractionRule::NodeDistance);
             prop_assert!(node.cell.iter().chain(&node.u_face).all(|v| (0.0..=1.0).contains(v)));
             assert_closed(&node, 1e-14);
+        }
+
+        #[test]
+        fn random_unions_are_in_range_and_closed(
+            discs in proptest::collection::vec((0.2f64..0.8, 0.2f64..0.8, 0.02f64..0.2), 2..5),
+            n in 5usize..25
+        ) {
+            let u = Union::new(discs.iter().map(|&(x, y, r)| {
+                Shape::Circle(Circle { centre: [x, y], radius: r })
+            }).collect());
+            let g = UniformGrid::new(n, n, 1.0 / n as f64, 1.0 / n as f64, [0.0, 0.0]);
+            let f = Fractions::compute(&u, &g, FractionRule::Exact);
+            prop_assert!(f.cell.iter().chain(&f.u_face).chain(&f.v_face).all(|v| (0.0..=1.0).contains(v)));
+            // the union is no larger than the sum of the discs and no smaller than the largest
+            let solid = 1.0 - f.fluid_area();
+            let sum: f64 = discs.iter().map(|d| PI * d.2 * d.2).sum();
+            let big = discs.iter().map(|d| PI * d.2 * d.2).fold(0.0, f64::max);
+            prop_assert!(solid <= sum + 1e-12 && solid >= big - 1e-12, "{solid} {sum} {big}");
+            assert_closed(&f, 1e-13);
         }
 
         #[test]

@@ -288,6 +288,12 @@ impl Polygon {
     /// True when `p` lies strictly inside (crossing-number rule; points on an edge count as
     /// outside, so the solid is open and its surface is fluid, as in the staircase rule).
     pub fn contains(&self, p: Point) -> bool {
+        self.crossing_inside(p) && self.boundary_distance(p).0 > 0.0
+    }
+
+    /// Crossing-number test (odd number of edge crossings of the ray to +x); undecided on
+    /// the boundary.
+    fn crossing_inside(&self, p: Point) -> bool {
         let mut inside = false;
         for (a, b) in self.edges() {
             if (a[1] > p[1]) != (b[1] > p[1]) {
@@ -297,7 +303,7 @@ impl Polygon {
                 }
             }
         }
-        inside && self.boundary_distance(p).0 > 0.0
+        inside
     }
 
     /// Distance from `p` to the polygon's boundary and the closest boundary point.
@@ -343,7 +349,11 @@ impl Shape {
             Shape::Circle(c) => norm(sub(p, c.centre)) - c.radius,
             Shape::Polygon(poly) => {
                 let (d, _) = poly.boundary_distance(p);
-                if poly.contains(p) { -d } else { d }
+                if d > 0.0 && poly.crossing_inside(p) {
+                    -d
+                } else {
+                    d
+                }
             }
         }
     }
@@ -384,7 +394,7 @@ impl Shape {
             Shape::Polygon(poly) => {
                 let (d, q) = poly.boundary_distance(p);
                 if d > 0.0 {
-                    let s = if poly.contains(p) { -1.0 } else { 1.0 };
+                    let s = if poly.crossing_inside(p) { -1.0 } else { 1.0 };
                     [s * (p[0] - q[0]) / d, s * (p[1] - q[1]) / d]
                 } else {
                     // on the surface: the normal of the nearest edge
