@@ -200,7 +200,9 @@ pub fn inflow_flux(profile: InflowProfile, mean: f64, from: f64, to: f64, a: f64
     h * (5.0 * f(c - r * h) + 8.0 * f(c) + 5.0 * f(c + r * h)) / 9.0
 }
 
-/// Why a scene cannot be turned into a grid yet.
+/// Why a scene cannot be turned into a grid: it breaks a rule of the compatibility table
+/// ([`crate::scene::compat::RULES`]) that [`Scene::validate`] checks, so only a scene that
+/// skipped validation is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{pointer}: {message}")]
 pub struct Unsupported {
@@ -208,12 +210,25 @@ pub struct Unsupported {
     pub message: String,
 }
 
+/// The rows of the compatibility table the grid itself depends on.
+const GRID_RULES: [&str; 2] = ["mps_closed_box", "rbf_mq_p2g_closed_box"];
+
 impl MacGrid {
     /// Build the grid of a validated scene.
     ///
     /// # Errors
-    /// [`Unsupported`] for boundary kinds or solids this build does not model yet.
+    /// [`Unsupported`] when the scene breaks the compatibility rules `mps_closed_box` or
+    /// `rbf_mq_p2g_closed_box` (same pointer and message as [`Scene::validate`]).
     pub fn from_scene(scene: &Scene) -> Result<MacGrid, Unsupported> {
+        if let Some(rule) = crate::scene::compat::RULES
+            .iter()
+            .find(|r| GRID_RULES.contains(&r.id) && (r.broken)(scene))
+        {
+            return Err(Unsupported {
+                pointer: rule.pointer.into(),
+                message: rule.message.into(),
+            });
+        }
         let (nx, ny) = (scene.grid.nx, scene.grid.ny);
         let side = |s: Side| -> SideKind {
             match scene.boundaries.get(s) {
@@ -259,25 +274,6 @@ impl MacGrid {
             u_ghosts: Vec::new(),
             v_ghosts: Vec::new(),
         };
-        if g.has_solids || g.is_open() {
-            use crate::scene::{P2gScheme, ViscousScheme};
-            if scene.schemes.viscous == ViscousScheme::Mps {
-                return Err(Unsupported {
-                    pointer: "/schemes/viscous".into(),
-                    message: "`mps` models closed and periodic boxes only (no solids, inflow or \
-                              outflow) in this build; use `grid_implicit` or `grid`"
-                        .into(),
-                });
-            }
-            if scene.schemes.p2g == P2gScheme::RbfMq {
-                return Err(Unsupported {
-                    pointer: "/schemes/p2g".into(),
-                    message: "P2G `rbf_mq` models closed and periodic boxes only (no solids, \
-                              inflow or outflow) in this build; use `kernel`"
-                        .into(),
-                });
-            }
-        }
         g.classify_faces(scene);
         Ok(g)
     }

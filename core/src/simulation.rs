@@ -9,7 +9,7 @@ use crate::grid::{MacGrid, Unsupported};
 use crate::particles::{Particles, SplitMix64};
 use crate::pressure::{PressureError, PressureSolver};
 use crate::reference;
-use crate::scene::{Boundary, Reference, Scene, SceneError, Side};
+use crate::scene::{Reference, Scene, SceneError, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -179,6 +179,8 @@ impl Simulation {
         if !errors.is_empty() {
             return Err(SetupError::Invalid(errors));
         }
+        // The gate has checked every rule setup depends on (scene::compat, scene::magnitude):
+        // an error below is a bug of the gate (test core/tests/gate.rs iterates the table).
         let grid = MacGrid::from_scene(scene)?;
         let pressure = PressureSolver::new(&grid)?;
         let k = (scene.particles.per_cell as f64).sqrt().round() as usize;
@@ -644,27 +646,5 @@ impl Simulation {
 /// speed of an initial vortex), and the Poiseuille centre speed f H^2 / (8 nu) of a body force
 /// (capped by sqrt(|f| L)).
 pub fn velocity_scale(scene: &Scene) -> f64 {
-    let mut u: f64 = scene
-        .initial
-        .max_speed(scene.domain.width, scene.domain.height);
-    for side in Side::ALL {
-        match scene.boundaries.get(side) {
-            Boundary::Wall { velocity } => u = u.max(velocity[0].hypot(velocity[1])),
-            Boundary::Inflow { velocity, .. } => u = u.max(1.5 * velocity.abs()),
-            _ => {}
-        }
-    }
-    let f = scene.body_force[0].hypot(scene.body_force[1]);
-    if f > 0.0 {
-        let l = scene.domain.width.max(scene.domain.height);
-        let h = scene.domain.height.min(scene.domain.width);
-        let nu = scene.nu();
-        let visc = if nu > 0.0 {
-            f * h * h / (8.0 * nu)
-        } else {
-            f64::INFINITY
-        };
-        u = u.max(visc.min((f * l).sqrt() * 10.0));
-    }
-    if u > 0.0 { u } else { 1.0 }
+    scene.velocity_scale()
 }

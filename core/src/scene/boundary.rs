@@ -1,0 +1,115 @@
+//! One boundary condition per side of the domain.
+
+use serde::{Deserialize, Serialize};
+
+/// The four sides. Default: no-slip walls at rest everywhere.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Boundaries {
+    pub top: Boundary,
+    pub bottom: Boundary,
+    pub left: Boundary,
+    pub right: Boundary,
+}
+
+/// Which side of the domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    Left,
+    Right,
+    Bottom,
+    Top,
+}
+
+impl Side {
+    /// All four sides, in the order of the scene's `boundaries` object.
+    pub const ALL: [Side; 4] = [Side::Top, Side::Bottom, Side::Left, Side::Right];
+
+    /// The JSON key of this side.
+    pub fn key(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+            Side::Bottom => "bottom",
+            Side::Top => "top",
+        }
+    }
+
+    /// Index (0 = x, 1 = y) of the velocity component normal to this side.
+    pub fn normal_axis(self) -> usize {
+        match self {
+            Side::Left | Side::Right => 0,
+            Side::Bottom | Side::Top => 1,
+        }
+    }
+}
+
+impl Boundaries {
+    /// The boundary on `side`.
+    pub fn get(&self, side: Side) -> &Boundary {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+            Side::Bottom => &self.bottom,
+            Side::Top => &self.top,
+        }
+    }
+
+    /// True when left and right are periodic.
+    pub fn periodic_x(&self) -> bool {
+        matches!(self.left, Boundary::Periodic) && matches!(self.right, Boundary::Periodic)
+    }
+
+    /// True when bottom and top are periodic.
+    pub fn periodic_y(&self) -> bool {
+        matches!(self.bottom, Boundary::Periodic) && matches!(self.top, Boundary::Periodic)
+    }
+}
+
+/// A boundary condition on one side.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Boundary {
+    /// No-slip wall moving tangentially with `velocity` ([u, v], L/T; the normal component
+    /// must be zero). Default velocity: at rest.
+    Wall {
+        #[serde(default)]
+        velocity: [f64; 2],
+    },
+    /// Prescribed inflow with mean speed `velocity` (L/T, into the domain) and a `uniform` or
+    /// `parabolic` profile, optionally only on the span `[from, to]` of the side (L).
+    Inflow {
+        #[serde(default)]
+        profile: InflowProfile,
+        velocity: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        from: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        to: Option<f64>,
+    },
+    /// Outflow: zero normal gradient of velocity, p = 0.
+    Outflow,
+    /// Periodic; the opposite side must be periodic too.
+    Periodic,
+}
+
+impl Default for Boundary {
+    fn default() -> Self {
+        Boundary::Wall {
+            velocity: [0.0, 0.0],
+        }
+    }
+}
+
+/// Inflow velocity profile across the inflow span.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InflowProfile {
+    /// `U` across the span.
+    #[default]
+    Uniform,
+    /// `6 U (s - from)(to - s) / (to - from)^2` (developed channel flow, maximum 1.5 U).
+    Parabolic,
+    /// `2 U (s - from) / (to - from)`: zero at `from`, `2 U` at `to` (Couette flow).
+    Linear,
+}

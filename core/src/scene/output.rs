@@ -1,0 +1,67 @@
+//! What a run records: diagnostics cadence, probes, time averaging, references.
+
+use serde::{Deserialize, Serialize};
+
+/// A line probe sampling `n` points from `from` to `to` (L).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    pub name: String,
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    pub n: usize,
+}
+
+/// A published or analytic reference the run is compared against (metrics in result.json).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Reference {
+    /// Ghia, Ghia & Shin (1982) cavity tables; `re` in {100, 400, 1000}.
+    Ghia1982 { re: u32 },
+    /// Plane Couette start-up series (lid = top wall speed, gap = domain height).
+    Couette,
+    /// Plane Poiseuille start-up series (body force in x, walls at y = 0 and y = height).
+    Poiseuille,
+    /// Open Couette channel (linear inflow profile, moving top wall, outflow): the steady
+    /// profile `U y / H` over the middle third and the first and last tenth of the channel.
+    CouetteOpen,
+    /// Open Poiseuille channel (parabolic inflow, outflow): the steady parabola with
+    /// `u_max = 1.5 U_mean`, compared like `couette_open`.
+    PoiseuilleOpen,
+    /// Developing channel flow from a uniform inflow: development length (centreline reaching
+    /// 0.99 x 1.5 U_mean) against Durst et al. (2005), and the outlet profile.
+    Channel,
+    /// Backward-facing step (a solid block at the lower left corner, or an inflow span above a
+    /// wall on the left side): reattachment length x1/S where the bottom-wall shear changes
+    /// sign, against the 2-D references at `re` = U_mean 2h / nu when tabulated (100, 389).
+    BackwardFacingStep {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        re: Option<f64>,
+    },
+}
+
+/// Output control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Report a diagnostics record every `every` steps. Default: 50.
+    pub every: u64,
+    /// Line probes. Default: none.
+    pub probes: Vec<Probe>,
+    /// When set, the fields written are the mean over consecutive windows of this length (T),
+    /// the last complete one at the end; steady state is judged on the window means. Default: null.
+    pub average_over: Option<f64>,
+    /// Reference to compute error metrics against. Default: null.
+    pub reference: Option<Reference>,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            every: 50,
+            probes: Vec::new(),
+            average_over: None,
+            reference: None,
+        }
+    }
+}
