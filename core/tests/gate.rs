@@ -297,3 +297,43 @@ fn the_table_pointers_name_fields_of_the_scene() {
         assert!(v.get(top).is_some(), "{}: {}", r.id, r.pointer);
     }
 }
+
+/// The scene's OpenAPI schema (feature `utoipa`): every section, and a shipped case and the
+/// defaults validate against it while a wrong type does not.
+#[cfg(feature = "utoipa")]
+#[test]
+fn the_scene_schema_has_every_section_and_accepts_a_shipped_case() {
+    use utoipa::OpenApi;
+    #[derive(OpenApi)]
+    #[openapi(components(schemas(Scene)))]
+    struct Doc;
+    let doc = serde_json::to_value(Doc::openapi()).unwrap();
+    let schemas = doc["components"]["schemas"].clone();
+    let props = schemas["Scene"]["properties"].as_object().unwrap();
+    let mut sections: Vec<&str> = props.keys().map(String::as_str).collect();
+    sections.sort_unstable();
+    let mut expected: Vec<String> = serde_json::to_value(Scene::default())
+        .unwrap()
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect();
+    expected.sort_unstable();
+    assert_eq!(sections, expected);
+    // the root is the scene, its references resolve in the components
+    let root = serde_json::json!({
+        "$ref": "#/components/schemas/Scene",
+        "components": {"schemas": schemas},
+    });
+    let validator = jsonschema::validator_for(&root).unwrap();
+    let case = format!("{}/../cases/cavity.json", env!("CARGO_MANIFEST_DIR"));
+    let case: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case).unwrap()).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&case).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    let defaults = serde_json::to_value(Scene::default()).unwrap();
+    assert!(validator.is_valid(&defaults));
+    assert!(!validator.is_valid(&serde_json::json!({"grid": {"nx": "many"}})));
+    assert!(!validator.is_valid(&serde_json::json!({"boundaries": {"top": {"type": "wal"}}})));
+}

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// The four sides. Default: no-slip walls at rest everywhere.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Boundaries {
     pub top: Boundary,
@@ -68,6 +69,7 @@ impl Boundaries {
 
 /// A boundary condition on one side.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Boundary {
     /// No-slip wall moving tangentially with `velocity` ([u, v], L/T; the normal component
@@ -103,6 +105,7 @@ impl Default for Boundary {
 
 /// Inflow velocity profile across the inflow span.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum InflowProfile {
     /// `U` across the span.

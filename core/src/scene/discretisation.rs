@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// MAC grid resolution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct GridSpec {
     /// Cells in x. Default: 64.
@@ -20,6 +21,7 @@ impl Default for GridSpec {
 
 /// Particle seeding: a k x k lattice per fluid cell (per_cell = k^2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct ParticleSpec {
     /// Particles per cell at start, a perfect square 1..=64. Default: 4.

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// The domain box `[0, width] x [0, height]` (L).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Domain {
     /// Width, L. Default: 1.
@@ -23,6 +24,7 @@ impl Default for Domain {
 
 /// An axis-aligned solid rectangle `[x0, x1] x [y0, y1]` (L).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Solid {
     pub x0: f64,

@@ -5,6 +5,7 @@ use serde_json::Value;
 
 /// One problem with a scene: where (RFC 6901 JSON pointer), what, and the offending value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 pub struct SceneError {
     /// JSON pointer of the offending field, e.g. `/boundaries/top/velocity`.
     pub pointer: String,

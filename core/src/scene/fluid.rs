@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Fluid properties.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Fluid {
     /// Density rho, M/L^2. Default: 1.

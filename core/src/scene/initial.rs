@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 /// `{"velocity": [0.3, 0.0]}` (uniform), `{"vortex": {"kind": "taylor_green", "amplitude": 1.0}}`
 /// (the closed-box Taylor–Green mode, fluid otherwise at rest).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Initial {
     /// Uniform initial velocity [u, v], L/T. Default: `[0, 0]`.
@@ -27,6 +28,7 @@ impl Default for Initial {
 
 /// A vortex initial field (divergence-free), selected by `kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Vortex {
     /// Taylor–Green cellular mode from the stream function

@@ -61,6 +61,7 @@ pub const MAX_CELLS: usize = 4096 * 4096;
 
 /// A complete simulation scene. `Default` = the documented defaults (a 64x64 closed box at rest).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Scene {
     /// Short identifier. Default: `"unnamed"`.

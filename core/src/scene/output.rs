@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// A line probe sampling `n` points from `from` to `to` (L).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Probe {
     pub name: String,
@@ -14,6 +15,7 @@ pub struct Probe {
 
 /// A published or analytic reference the run is compared against (metrics in result.json).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Reference {
     /// Ghia, Ghia & Shin (1982) cavity tables; `re` in {100, 400, 1000}.
@@ -42,6 +44,7 @@ pub enum Reference {
 
 /// Output control.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Output {
     /// Report a diagnostics record every `every` steps. Default: 50.

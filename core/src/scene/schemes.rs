@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Viscous scheme registry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ViscousScheme {
     /// Explicit 5-point Laplacian on the MAC grid after P2G (dt <= 0.5 h^2 / (4 nu)).
@@ -19,6 +20,7 @@ pub enum ViscousScheme {
 
 /// Particle-to-grid transfer registry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum P2gScheme {
     /// Normalised tent-weight average (default).
@@ -30,6 +32,7 @@ pub enum P2gScheme {
 
 /// Grid-to-particle interpolation registry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum G2pScheme {
     /// Bilinear on each velocity component's own grid (default).
@@ -51,6 +54,7 @@ pub enum G2pScheme {
 
 /// Velocity transfer between particles and grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TransferScheme {
     /// Particles carry a velocity only: P2G of u_p, G2P with the FLIP/PIC blend.
@@ -70,6 +74,7 @@ pub enum TransferScheme {
 
 /// When in a step the particles receive the pressure impulse `dp = -dt grad p / rho`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum PressureSplit {
     /// All of it at G2P, before they move: the particles carry and move with the end-of-step
@@ -95,6 +100,7 @@ pub enum PressureSplit {
 
 /// Shape-parameter policy for the RBF schemes (eps in cell-local units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EpsSpec {
     /// The seed's optimum predicted from the outer ring (default).
@@ -111,6 +117,7 @@ pub const EPS_SERIES_RADIUS: f64 = 0.125;
 
 /// Numerical schemes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Schemes {
     /// Default: `grid_implicit`.

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Time-step control: a fixed `dt`, or adaptive from `cfl` and the viscous limit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct TimeSpec {
     /// Fixed step, T. When set, `cfl` is only used for diagnostics. Default: null (adaptive).
@@ -22,6 +23,7 @@ impl Default for TimeSpec {
 
 /// Stop criteria; the first one met ends the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Stop {
     /// End time, T. Default: 30.
