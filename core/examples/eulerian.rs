@@ -13,7 +13,7 @@ use mlemp_core::grid::{Ghost, MacGrid};
 use mlemp_core::pressure::PressureSolver;
 use mlemp_core::reference;
 use mlemp_core::scene::{Reference, Side};
-use mlemp_core::viscous::implicit::ImplicitViscous;
+use mlemp_core::step::viscous::grid_implicit::ImplicitViscous;
 
 fn ghia_err(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64], re: u32, points: bool) -> (f64, f64) {
     let fs = cell_centred(grid, u, v, p);

@@ -1080,7 +1080,7 @@ impl Scene {
                 self.output.reference,
             )),
             Some(Reference::BackwardFacingStep { .. })
-                if crate::metrics::step_geometry(self).is_none() =>
+                if crate::geometry::step::step_geometry(self).is_none() =>
             {
                 e.push(err(
                     "/output/reference/kind",

@@ -7,16 +7,13 @@
 //! the velocity itself uses no-slip mirror ghosts (measured: what met Ghia in the prototype; the
 //! odd extension -du of a no-slip increment doubled the cavity error at 32^2: 0.020 vs 0.0087).
 
+use super::nodes::{Comp, Loc};
+use super::scalar::{Choice, ScalarRule, bilinear};
+use super::{FacePair, G2p, G2pInfo, G2pInput, pointwise};
 use crate::grid::{Ghost, MacGrid, Padded};
 use crate::particles::Particles;
+use crate::scene::G2pScheme;
 use rayon::prelude::*;
-
-/// Grid field pair (u-faces, v-faces).
-#[derive(Debug, Clone, Copy)]
-pub struct FacePair<'a> {
-    pub u: &'a [f64],
-    pub v: &'a [f64],
-}
 
 /// Bilinear velocity at (x, y) with no-slip ghosts.
 #[inline]
@@ -104,4 +101,54 @@ pub fn g2p(
             *u = nu;
             *v = nv;
         });
+}
+
+/// The `bilinear` scheme (the default): the padded fast path [`g2p`] for the particle update,
+/// the component-wise node-grid path for single points and the divergence diagnostic.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Bilinear;
+
+impl ScalarRule for Bilinear {
+    #[inline]
+    fn eval<const G: bool>(&self, c: &Comp, l: &Loc, _ch: &Choice) -> [f64; 3] {
+        bilinear::<G>(c, l, c.cell(l))
+    }
+}
+
+impl G2p for Bilinear {
+    fn scheme(&self) -> G2pScheme {
+        G2pScheme::Bilinear
+    }
+
+    fn g2p(
+        &self,
+        grid: &MacGrid,
+        parts: &mut Particles,
+        input: G2pInput<'_>,
+        pads: &mut G2pPads,
+    ) -> G2pInfo {
+        g2p(
+            grid,
+            parts,
+            input.new,
+            input.delta,
+            input.flip,
+            input.affine,
+            input.carried,
+            pads,
+        );
+        G2pInfo::default()
+    }
+
+    fn velocity_at(&self, grid: &MacGrid, new: FacePair<'_>, x: f64, y: f64) -> [f64; 2] {
+        pointwise::velocity_at(self, grid, new, x, y)
+    }
+
+    fn max_divergence(&self, grid: &MacGrid, new: FacePair<'_>) -> f64 {
+        pointwise::max_divergence(self, grid, new)
+    }
+
+    fn divergence_at(&self, grid: &MacGrid, new: FacePair<'_>, x: f64, y: f64) -> f64 {
+        pointwise::divergence_at(self, grid, new, x, y)
+    }
 }

@@ -1,4 +1,6 @@
-//! Error metrics of the open-boundary cases (issue 4), computed from cell-centred fields.
+//! Every error metric of a run, computed from cell-centred fields: against Ghia et al. (1982)
+//! (`ghia_{u,v}_{max_abs,rms}`), the Couette and Poiseuille start-up solutions, and the
+//! open-boundary cases (issue 4):
 //!
 //! - `couette_open` / `poiseuille_open`: max over the columns of a region of
 //!   `max_rows |u - u_exact(y)| / u_scale`, for the middle third (`profile_err_mid_third`) and
@@ -13,10 +15,14 @@
 //!
 //! Owns: these metric definitions. Must not depend on the stepper.
 
-use crate::fields::FieldSet;
 use crate::grid::{MacGrid, inflow_speed};
+use crate::output::fields::{CentreSampler, FieldSet, Fields};
 use crate::reference;
 use crate::scene::{Boundary, InflowProfile, Reference, Scene, Side};
+use std::collections::BTreeMap;
+
+pub use crate::geometry::step::step_geometry;
+
 
 /// Metrics for the open-boundary references (empty for the others), names suffixed by `suffix`.
 pub fn open_metrics(
@@ -157,22 +163,6 @@ fn first_crossing(series: &[(f64, f64)], target: f64) -> Option<f64> {
     })
 }
 
-/// Step face position and step height: a solid touching the lower-left corner (its right edge
-/// and top), or a left inflow span starting above the bottom (face at x = 0, S = `from`).
-pub fn step_geometry(scene: &Scene) -> Option<(f64, f64)> {
-    if let Some(s) = scene
-        .solids
-        .iter()
-        .find(|s| s.x0 <= 0.0 && s.y0 <= 0.0 && s.y1 < scene.domain.height)
-    {
-        return Some((s.x1, s.y1));
-    }
-    match &scene.boundaries.left {
-        Boundary::Inflow { from: Some(f), .. } if *f > 0.0 => Some((0.0, *f)),
-        _ => None,
-    }
-}
-
 /// x of the first sign change from reversed to forward flow of the bottom-row velocity behind
 /// the step face `x_step`.
 fn reattachment(grid: &MacGrid, fs: &FieldSet, x_step: f64) -> Option<f64> {
@@ -186,6 +176,101 @@ fn reattachment(grid: &MacGrid, fs: &FieldSet, x_step: f64) -> Option<f64> {
         let ((x0, a), (x1, b)) = (w[0], w[1]);
         (a < 0.0 && b >= 0.0).then(|| x0 - a / (b - a) * (x1 - x0))
     })
+}
+
+/// Error metrics against the scene's `output.reference` (empty without one), on the output
+/// fields `out` (suffix ``) and, when `out` is a window mean, also on the instantaneous fields
+/// `inst` (suffix `_instantaneous`).
+pub fn reference_metrics(
+scene: &Scene,
+grid: &MacGrid,
+out: &Fields,
+inst: &Fields,
+) -> BTreeMap<String, f64> {
+    let mut m = BTreeMap::new();
+    let Some(reference) = scene.output.reference else {
+        return m;
+    };
+    let sets: Vec<(&str, &FieldSet)> = if out.averaged {
+        vec![("", &out.fields), ("_instantaneous", &inst.fields)]
+    } else {
+        vec![("", &inst.fields)]
+    };
+    for (suffix, fs) in sets {
+        let s = CentreSampler::new(grid, fs);
+        match reference {
+            Reference::Ghia1982 { re } => {
+                for comp in ['u', 'v'] {
+                    let Some(table) = reference::ghia(re, comp) else {
+                        continue;
+                    };
+                    let (mut max, mut sq, mut n) = (0.0f64, 0.0, 0usize);
+                    for k in 0..table.coord.len() {
+                        if !table.used[k] {
+                            continue;
+                        }
+                        let c = table.coord[k];
+                        let val = if comp == 'u' {
+                            s.sample("u", 0.5 * grid.width, c * grid.height)
+                        } else {
+                            s.sample("v", c * grid.width, 0.5 * grid.height)
+                        };
+                        let e = (val - table.value[k]).abs();
+                        max = max.max(e);
+                        sq += e * e;
+                        n += 1;
+                    }
+                    m.insert(format!("ghia_{comp}_max_abs{suffix}"), max);
+                    m.insert(
+                        format!("ghia_{comp}_rms{suffix}"),
+                        (sq / n.max(1) as f64).sqrt(),
+                    );
+                }
+            }
+            Reference::Couette | Reference::Poiseuille => {
+                let (h, nu, t) = (grid.height, scene.nu(), out.t);
+                let (name, scale, exact): (&str, f64, Box<dyn Fn(f64) -> f64>) = match reference
+                {
+                    Reference::Couette => {
+                        let uw = grid.wall_speed(Side::Top);
+                        (
+                            "couette_max_err_over_u",
+                            uw.abs(),
+                            Box::new(move |y| reference::couette(y, t, h, uw, nu)),
+                        )
+                    }
+                    _ => {
+                        let f = scene.body_force[0];
+                        let umax = f * h * h / (8.0 * nu);
+                        (
+                            "poiseuille_max_err_over_umax",
+                            umax.abs(),
+                            Box::new(move |y| reference::poiseuille(y, t, h, f, nu)),
+                        )
+                    }
+                };
+                // column mean of the cell-centred u at each row
+                let (nx, ny) = (grid.nx, grid.ny);
+                let mut max = 0.0f64;
+                for j in 0..ny {
+                    let y = (j as f64 + 0.5) * grid.dy;
+                    let mean = (0..nx).map(|i| fs.u[j * nx + i]).sum::<f64>() / nx as f64;
+                    max = max.max((mean - exact(y)).abs());
+                }
+                m.insert(
+                    format!("{name}{suffix}"),
+                    max / scale.max(f64::MIN_POSITIVE),
+                );
+            }
+            _ => m.extend(open_metrics(
+                scene,
+                grid,
+                fs,
+                suffix,
+            )),
+        }
+    }
+    m
 }
 
 #[cfg(test)]
@@ -207,7 +292,7 @@ mod tests {
         sc.grid.nx = 16;
         sc.grid.ny = 4;
         let g = MacGrid::from_scene(&sc).unwrap();
-        let mut fs = crate::fields::cell_centred(
+        let mut fs = crate::output::fields::cell_centred(
             &g,
             &vec![0.0; g.n_u()],
             &vec![0.0; g.n_v()],

@@ -251,6 +251,66 @@ pub fn step(
     std::mem::swap(&mut parts.v, out_v);
 }
 
+/// The `mps` scheme: the particle phase with its kernel constants and scratch; the grid phase
+/// passes the transferred field on.
+#[derive(Debug, Clone)]
+pub struct Mps {
+    c: MpsConstants,
+    out_u: Vec<f64>,
+    out_v: Vec<f64>,
+}
+
+impl Mps {
+    /// The scheme for initial particle spacing `l0`, L.
+    pub fn new(l0: f64) -> Mps {
+        Mps {
+            c: MpsConstants::new(l0),
+            out_u: Vec::new(),
+            out_v: Vec::new(),
+        }
+    }
+}
+
+impl super::ViscousStep for Mps {
+    fn scheme(&self) -> crate::scene::ViscousScheme {
+        crate::scene::ViscousScheme::Mps
+    }
+
+    fn stable_dt(&self, _grid: &MacGrid, nu: f64) -> f64 {
+        stable_dt(self.c.l0, nu)
+    }
+
+    fn particles(
+        &mut self,
+        grid: &MacGrid,
+        parts: &mut Particles,
+        grid_u: &[f64],
+        grid_v: &[f64],
+        nu: f64,
+        force: [f64; 2],
+        dt: f64,
+    ) {
+        step(
+            grid,
+            parts,
+            &self.c,
+            grid_u,
+            grid_v,
+            nu,
+            force,
+            dt,
+            &mut self.out_u,
+            &mut self.out_v,
+        );
+    }
+
+    fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+        io.out_u.copy_from_slice(io.u);
+        io.out_v.copy_from_slice(io.v);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

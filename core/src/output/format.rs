@@ -1,7 +1,7 @@
 //! Wire encodings of fields (DESIGN section 5), as bytes in memory (no file I/O here):
 //! NumPy `.npy` (v1.0, little-endian float64, C order) and legacy VTK `STRUCTURED_POINTS`.
 
-use crate::fields::{FIELD_NAMES, Fields};
+use crate::output::fields::{FIELD_NAMES, Fields};
 use crate::particles::Particles;
 
 /// Encode `data` (row-major, `shape`) as a NumPy v1.0 `.npy` file.

@@ -343,12 +343,47 @@ pub fn p2g(
     eu + ev
 }
 
+/// The `kernel` scheme (the default) with its reused buffers; `affine` under transfer `apic`.
+#[derive(Debug, Default)]
+pub struct Kernel {
+    ws: P2gWorkspace,
+    affine: bool,
+}
+
+impl Kernel {
+    /// The scheme; `affine`: particles send their affine field (transfer `apic`).
+    pub fn new(affine: bool) -> Kernel {
+        Kernel {
+            ws: P2gWorkspace::default(),
+            affine,
+        }
+    }
+}
+
+impl super::P2g for Kernel {
+    fn scheme(&self) -> crate::scene::P2gScheme {
+        crate::scene::P2gScheme::Kernel
+    }
+
+    fn p2g(
+        &mut self,
+        grid: &MacGrid,
+        parts: &Particles,
+        u: &mut [f64],
+        v: &mut [f64],
+    ) -> Option<super::P2gInfo> {
+        p2g(grid, parts, u, v, &mut self.ws, self.affine);
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scene::{Boundary, Scene};
-    use crate::transfer::g2p_bilinear::{self, FacePair};
-    use crate::transfer::g2p_interp::tests::cloud;
+    use crate::step::g2p::FacePair;
+    use crate::step::g2p::bilinear as g2p_bilinear;
+    use crate::step::g2p::tests::cloud;
 
     /// Face fields of `fu`, `fv` (wall-normal faces zero).
     fn faces(

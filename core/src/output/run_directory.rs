@@ -3,11 +3,11 @@
 //! `u.npy`, `v.npy`, `p.npy`. One encoder for the local runner and the server, so both produce
 //! the same files.
 
-use crate::diagnostics::Diagnostics;
-use crate::fields::Fields;
-use crate::format;
+use crate::output::diagnostics::Diagnostics;
+use crate::output::fields::Fields;
+use crate::output::format;
+use crate::output::result::RunResult;
 use crate::scene::Scene;
-use crate::simulation::RunResult;
 
 /// File names of a run directory, in the order [`run_directory`] returns them.
 pub const RUN_FILES: [&str; 8] = [

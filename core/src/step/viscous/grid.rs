@@ -72,3 +72,22 @@ pub fn step(
             }
         });
 }
+
+/// The `grid` scheme: explicit, limited to [`stable_dt`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Explicit;
+
+impl super::ViscousStep for Explicit {
+    fn scheme(&self) -> crate::scene::ViscousScheme {
+        crate::scene::ViscousScheme::Grid
+    }
+
+    fn stable_dt(&self, grid: &MacGrid, nu: f64) -> f64 {
+        stable_dt(grid, nu)
+    }
+
+    fn grid(&mut self, grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+        step(grid, io.u, io.v, io.out_u, io.out_v, io.nu, io.force, io.dt);
+        Ok(())
+    }
+}

@@ -191,6 +191,51 @@ impl ImplicitViscous {
     }
 }
 
+/// The `grid_implicit` scheme (the default): backward Euler, no viscous step limit, always
+/// with the incremental projection (the old pressure impulse in its right-hand side); the
+/// operator is built at setup, factorised per distinct dt (the [`ladder`] keeps them few).
+#[derive(Debug)]
+pub struct Implicit {
+    op: ImplicitViscous,
+}
+
+impl Implicit {
+    /// The scheme on `grid`.
+    pub fn new(grid: &MacGrid) -> Implicit {
+        Implicit {
+            op: ImplicitViscous::new(grid),
+        }
+    }
+}
+
+impl super::ViscousStep for Implicit {
+    fn scheme(&self) -> crate::scene::ViscousScheme {
+        crate::scene::ViscousScheme::GridImplicit
+    }
+
+    fn stable_dt(&self, _grid: &MacGrid, _nu: f64) -> f64 {
+        f64::INFINITY
+    }
+
+    fn round_dt(&self, dt: f64, dt_ref: f64) -> f64 {
+        ladder(dt, dt_ref)
+    }
+
+    fn incremental(&self) -> bool {
+        true
+    }
+
+    fn old_impulse(&self) -> super::OldImpulse {
+        super::OldImpulse::Input
+    }
+
+    fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+        self.op
+            .step(io.u, io.v, io.out_u, io.out_v, io.nu, io.force, io.dt)
+            .map_err(|e| e.to_string())
+    }
+}
+
 /// Round `dt` down onto the ladder `dt_ref 2^(-k/4)`, k = 0, 1, ... (keeps the number of
 /// distinct implicit matrices small).
 pub fn ladder(dt: f64, dt_ref: f64) -> f64 {

@@ -3,7 +3,7 @@
 //!
 //! For each face at `x_f`, the candidates are exactly the particles in the support of the
 //! `kernel` scheme's tent weight (`|x_p - x_f| < dx`, `|y_p - y_f| < dy`, periodic images
-//! included), plus the same no-slip mirror ghosts as [`super::p2g_kernel`] (particles within
+//! included), plus the same no-slip mirror ghosts as [`super::kernel`] (particles within
 //! half a cell of a wall, reflected, carrying `2 U_wall - u_p`). In each quadrant around the
 //! face (`>= 0` counts as +, the order of [`flat_limit`]) the nearest candidate in cell-scaled
 //! distance `(dx_p/dx)^2 + (dy_p/dy)^2` is taken (ties: first in the deterministic cell-list
@@ -15,7 +15,7 @@
 //! Fallback: on **any** [`FlatLimitError`] (empty quadrant, coincident nodes such as a
 //! particle exactly on a wall and its own ghost, failed validity checks) the face takes the
 //! kernel value computed in the same pass, and a fallback is counted. A face with no particle
-//! in its support keeps its previous value and is counted as empty (as in `p2g_kernel`; such a
+//! in its support keeps its previous value and is counted as empty (as in `kernel`; such a
 //! face is also a fallback). Wall-normal faces keep the wall's normal velocity (zero) and are
 //! not stencils. `Ok` values of `flat_limit` are finite by contract, kernel values are convex
 //! combinations of particle values: no non-finite value is produced from finite particles.
@@ -33,7 +33,7 @@ use crate::scene::Side;
 use rayon::prelude::*;
 
 /// Candidate cells along an axis: `c + lo ..= c + hi` restricted to the grid, wrapped when
-/// periodic, with the coordinate shift (L) of the image (as in `p2g_kernel`).
+/// periodic, with the coordinate shift (L) of the image (as in `kernel`).
 #[inline]
 fn neighbours(
     c: isize,
@@ -235,11 +235,35 @@ pub fn p2g(grid: &MacGrid, parts: &Particles, u: &mut [f64], v: &mut [f64]) -> (
     (t.0, t.1, t.2)
 }
 
+/// The `rbf_mq` scheme.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct RbfMq;
+
+impl super::P2g for RbfMq {
+    fn scheme(&self) -> crate::scene::P2gScheme {
+        crate::scene::P2gScheme::RbfMq
+    }
+
+    fn p2g(
+        &mut self,
+        grid: &MacGrid,
+        parts: &Particles,
+        u: &mut [f64],
+        v: &mut [f64],
+    ) -> Option<super::P2gInfo> {
+        let (_, stencils, fallbacks) = p2g(grid, parts, u, v);
+        Some(super::P2gInfo {
+            stencils,
+            fallbacks,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::particles::SplitMix64;
-    use crate::transfer::g2p_interp::tests::{faces, grid};
+    use crate::step::g2p::tests::{faces, grid};
 
     fn lattice(
         g: &MacGrid,
@@ -405,7 +429,7 @@ mod tests {
         let g = grid("box", 64, 64, 1.0, 1.0);
         let p = lattice(&g, 2, 0.5, 1, |x, y| [(3.0 * y).sin(), x * y]);
         let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
-        let mut ws = crate::transfer::p2g_kernel::P2gWorkspace::default();
+        let mut ws = crate::step::p2g::kernel::P2gWorkspace::default();
         let med = |f: &mut dyn FnMut()| {
             let mut t: Vec<f64> = (0..11)
                 .map(|_| {
@@ -418,7 +442,7 @@ mod tests {
             t[5]
         };
         let tk = med(&mut || {
-            crate::transfer::p2g_kernel::p2g(&g, &p, &mut u, &mut v, &mut ws, false);
+            crate::step::p2g::kernel::p2g(&g, &p, &mut u, &mut v, &mut ws, false);
         });
         let mut info = (0, 0, 0);
         let tr = med(&mut || info = p2g(&g, &p, &mut u, &mut v));

@@ -1,0 +1,14 @@
+//! Everything a run reports, and nothing it computes: the per-step record ([`diagnostics`]),
+//! cell-centred fields and probes ([`fields`]), every error metric ([`metrics`]), result.json
+//! ([`result`]), the NumPy / VTK encodings ([`format`]) and the run directory
+//! ([`run_directory`]). Depends on the scene, grid and particles; never on the step or the run
+//! controller.
+
+pub mod diagnostics;
+pub mod fields;
+pub mod format;
+pub mod metrics;
+pub mod result;
+pub mod run_directory;
+
+pub use run_directory::{RUN_FILES, diagnostics_csv, fields_json, run_directory};

@@ -1,0 +1,95 @@
+//! Full restartable state (STYLE 9) and the restart: a run restored from a checkpoint
+//! continues bit for bit.
+
+use super::{SetupError, Simulation, VERSION};
+use crate::model::{Averager, Clock};
+use crate::output::diagnostics::Diagnostics;
+use crate::particles::{Particles, SplitMix64};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+/// Full restartable state (STYLE 9): particles, grid fields, clock, RNG, scene, version.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub version: String,
+    pub scene: Scene,
+    pub clock: Clock,
+    pub rng: SplitMix64,
+    pub particles: Particles,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub p: Vec<f64>,
+    pub averager: Option<Averager>,
+    pub last: Option<Diagnostics>,
+    /// Wall-clock seconds spent in `run` before this checkpoint (so a resumed run reports the
+    /// total). Default: 0.
+    #[serde(default)]
+    pub wall_s: f64,
+    /// Inflow lanes' travel since their last emission, L (empty without inflows).
+    #[serde(default)]
+    pub inflow_acc: Vec<f64>,
+}
+
+impl Simulation {
+    /// Restore a simulation from a checkpoint (bit-for-bit continuation).
+    ///
+    /// # Errors
+    /// [`SetupError`] when the checkpoint's scene cannot be set up or its arrays do not fit.
+    pub fn restore(cp: &Checkpoint) -> Result<Simulation, SetupError> {
+        let mut sim = Simulation::new(&cp.scene)?;
+        if cp.u.len() != sim.model.u.len() || cp.v.len() != sim.model.v.len() || cp.p.len() != sim.model.p.len() {
+            return Err(SetupError::Checkpoint(
+                "field sizes differ from the scene's grid".into(),
+            ));
+        }
+        let n = cp.particles.x.len();
+        if [
+            cp.particles.y.len(),
+            cp.particles.u.len(),
+            cp.particles.v.len(),
+        ]
+        .iter()
+        .any(|&m| m != n)
+        {
+            return Err(SetupError::Checkpoint(
+                "particle arrays differ in length".into(),
+            ));
+        }
+        sim.model.parts = cp.particles.clone();
+        sim.model.parts.sort_by_cell(&sim.model.grid);
+        sim.model.parts.reserve_headroom();
+        sim.model.u.clone_from(&cp.u);
+        sim.model.v.clone_from(&cp.v);
+        sim.model.p.clone_from(&cp.p);
+        sim.model.clock = cp.clock;
+        sim.rng = cp.rng;
+        sim.model.averager.clone_from(&cp.averager);
+        sim.last = cp.last;
+        sim.prior_wall_s = cp.wall_s;
+        if cp.inflow_acc.len() != sim.model.injector.acc.len() {
+            return Err(SetupError::Checkpoint(
+                "inflow lanes differ from the scene's".into(),
+            ));
+        }
+        sim.model.injector.acc.clone_from(&cp.inflow_acc);
+        Ok(sim)
+    }
+
+    /// The full state, for a restart.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            version: VERSION.into(),
+            scene: self.scene.clone(),
+            clock: self.model.clock,
+            rng: self.rng,
+            particles: self.model.parts.clone(),
+            u: self.model.u.clone(),
+            v: self.model.v.clone(),
+            p: self.model.p.clone(),
+            averager: self.model.averager.clone(),
+            last: self.last,
+            wall_s: self.prior_wall_s + self.run_started.map_or(0.0, |s| s.elapsed().as_secs_f64()),
+            inflow_acc: self.model.injector.acc.clone(),
+        }
+    }
+}
