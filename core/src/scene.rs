@@ -1080,7 +1080,15 @@ impl Scene {
                 self.output.reference,
             )),
             Some(Reference::BackwardFacingStep { .. })
-                if crate::geometry::step::step_geometry(self).is_none() =>
+                if crate::geometry::step::step_geometry(
+                    self.solids.iter().map(|s| [s.x0, s.y0, s.x1, s.y1]),
+                    self.domain.height,
+                    match &self.boundaries.left {
+                        Boundary::Inflow { from, .. } => *from,
+                        _ => None,
+                    },
+                )
+                .is_none() =>
             {
                 e.push(err(
                     "/output/reference/kind",

@@ -1,4 +1,4 @@
-//! Geometry of the scene's solids.
+//! Geometry of the scene's solids (plain data: no dependency on the scene types).
 
 pub mod step;
 

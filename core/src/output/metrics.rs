@@ -21,9 +21,6 @@ use crate::reference;
 use crate::scene::{Boundary, InflowProfile, Reference, Scene, Side};
 use std::collections::BTreeMap;
 
-pub use crate::geometry::step::step_geometry;
-
-
 /// Metrics for the open-boundary references (empty for the others), names suffixed by `suffix`.
 pub fn open_metrics(
     scene: &Scene,
@@ -163,6 +160,20 @@ fn first_crossing(series: &[(f64, f64)], target: f64) -> Option<f64> {
     })
 }
 
+/// Step face position and step height of `scene`, L ([`crate::geometry::step::step_geometry`]
+/// on its solids and left inflow span).
+pub fn step_geometry(scene: &Scene) -> Option<(f64, f64)> {
+    let left_from = match &scene.boundaries.left {
+        Boundary::Inflow { from, .. } => *from,
+        _ => None,
+    };
+    crate::geometry::step::step_geometry(
+        scene.solids.iter().map(|s| [s.x0, s.y0, s.x1, s.y1]),
+        scene.domain.height,
+        left_from,
+    )
+}
+
 /// x of the first sign change from reversed to forward flow of the bottom-row velocity behind
 /// the step face `x_step`.
 fn reattachment(grid: &MacGrid, fs: &FieldSet, x_step: f64) -> Option<f64> {
@@ -182,10 +193,10 @@ fn reattachment(grid: &MacGrid, fs: &FieldSet, x_step: f64) -> Option<f64> {
 /// fields `out` (suffix ``) and, when `out` is a window mean, also on the instantaneous fields
 /// `inst` (suffix `_instantaneous`).
 pub fn reference_metrics(
-scene: &Scene,
-grid: &MacGrid,
-out: &Fields,
-inst: &Fields,
+    scene: &Scene,
+    grid: &MacGrid,
+    out: &Fields,
+    inst: &Fields,
 ) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();
     let Some(reference) = scene.output.reference else {
@@ -229,8 +240,7 @@ inst: &Fields,
             }
             Reference::Couette | Reference::Poiseuille => {
                 let (h, nu, t) = (grid.height, scene.nu(), out.t);
-                let (name, scale, exact): (&str, f64, Box<dyn Fn(f64) -> f64>) = match reference
-                {
+                let (name, scale, exact): (&str, f64, Box<dyn Fn(f64) -> f64>) = match reference {
                     Reference::Couette => {
                         let uw = grid.wall_speed(Side::Top);
                         (
@@ -262,12 +272,7 @@ inst: &Fields,
                     max / scale.max(f64::MIN_POSITIVE),
                 );
             }
-            _ => m.extend(open_metrics(
-                scene,
-                grid,
-                fs,
-                suffix,
-            )),
+            _ => m.extend(open_metrics(scene, grid, fs, suffix)),
         }
     }
     m

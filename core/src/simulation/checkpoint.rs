@@ -37,7 +37,10 @@ impl Simulation {
     /// [`SetupError`] when the checkpoint's scene cannot be set up or its arrays do not fit.
     pub fn restore(cp: &Checkpoint) -> Result<Simulation, SetupError> {
         let mut sim = Simulation::new(&cp.scene)?;
-        if cp.u.len() != sim.model.u.len() || cp.v.len() != sim.model.v.len() || cp.p.len() != sim.model.p.len() {
+        if cp.u.len() != sim.model.u.len()
+            || cp.v.len() != sim.model.v.len()
+            || cp.p.len() != sim.model.p.len()
+        {
             return Err(SetupError::Checkpoint(
                 "field sizes differ from the scene's grid".into(),
             ));

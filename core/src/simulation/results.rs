@@ -16,7 +16,12 @@ impl Simulation {
             t: self.model.clock.time,
             step: self.model.clock.iteration,
             averaged: false,
-            fields: fields::cell_centred(&self.model.grid, &self.model.u, &self.model.v, &self.model.p),
+            fields: fields::cell_centred(
+                &self.model.grid,
+                &self.model.u,
+                &self.model.v,
+                &self.model.p,
+            ),
         }
     }
 
@@ -65,10 +70,7 @@ impl Simulation {
             if q_in > 0.0 {
                 m.insert("flux_imbalance".into(), (q_in - q_out).abs() / q_in);
             }
-            m.insert(
-                "particle_volume".into(),
-                self.model.particle_volume(),
-            );
+            m.insert("particle_volume".into(), self.model.particle_volume());
         }
         m
     }
@@ -91,5 +93,4 @@ impl Simulation {
             metrics: if ok { self.metrics() } else { BTreeMap::new() },
         }
     }
-
 }

@@ -172,8 +172,55 @@ impl Simulation {
         match &self.model.averager {
             Some(a) => a.residual.is_some_and(|r| r < tol),
             None => {
-                self.model.clock.iteration >= 10 && self.last.is_some_and(|d| d.steady_residual < tol)
+                self.model.clock.iteration >= 10
+                    && self.last.is_some_and(|d| d.steady_residual < tol)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    fn box_scene(force: [f64; 2], t_end: f64) -> Scene {
+        let mut s = Scene::default();
+        s.grid.nx = 8;
+        s.grid.ny = 8;
+        s.body_force = force;
+        s.stop.t_end = t_end;
+        s
+    }
+
+    /// Issue 17 item 6: an absurd body force passes validation, and its run used to
+    /// "succeed" with dt ~ 1e-157; it now fails at the first step, naming the collapse.
+    #[test]
+    fn a_collapsing_dt_fails_the_run_with_that_cause() {
+        let s = box_scene([1e308, -1e308], 0.1);
+        assert!(
+            s.validate().is_empty(),
+            "the safety net's scene must validate"
+        );
+        let mut sim = Simulation::new(&s).expect("setup");
+        let r = sim.run(&mut NoMonitor);
+        assert_eq!(r.status, Status::Failed, "{}", r.message);
+        assert_eq!(r.reason, Some(Reason::Diverged));
+        assert_eq!(r.stopped_by, None);
+        assert!(r.message.contains("dt collapsed"), "{}", r.message);
+        // measured: dt = 5.26e-157 at the first step (cfl h / u_ref, u_ref ~ 10 sqrt(f L))
+        assert_eq!(r.steps, 1);
+        assert!(r.t > 0.0 && r.t < DT_FLOOR * s.stop.t_end, "t = {}", r.t);
+    }
+
+    /// The floor does not cut a regular run, nor the short last step onto t_end.
+    #[test]
+    fn a_regular_run_reaches_t_end_past_the_floor() {
+        let s = box_scene([1.0, 0.0], 0.05);
+        let mut sim = Simulation::new(&s).expect("setup");
+        let r = sim.run(&mut NoMonitor);
+        assert_eq!(r.status, Status::Succeeded, "{}", r.message);
+        assert_eq!(r.stopped_by, Some(StopCause::EndTime));
+        assert!((r.t - 0.05).abs() <= 1e-12 * 0.05, "t = {}", r.t);
     }
 }

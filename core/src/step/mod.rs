@@ -186,7 +186,8 @@ impl Stepper {
     /// max |div| of the G2P interpolant of the model's grid field, sampled at the four points
     /// (+-1/4, +-1/4) of every fluid cell, 1/T.
     pub fn particle_divergence(&self, m: &Model) -> f64 {
-        self.g2p.max_divergence(&m.grid, FacePair { u: &m.u, v: &m.v })
+        self.g2p
+            .max_divergence(&m.grid, FacePair { u: &m.u, v: &m.v })
     }
 
     /// One step of `m`; `full` also computes the particle-divergence diagnostic.
@@ -311,11 +312,27 @@ impl Stepper {
         ws.u_pre.copy_from_slice(&ws.u_p2g);
         ws.v_pre.copy_from_slice(&ws.v_p2g);
         if carried > 0.0 {
-            impulse::add_old(&m.grid, &m.p, -carried, pr.rho, pr.force, &mut ws.u_pre, &mut ws.v_pre);
+            impulse::add_old(
+                &m.grid,
+                &m.p,
+                -carried,
+                pr.rho,
+                pr.force,
+                &mut ws.u_pre,
+                &mut ws.v_pre,
+            );
         }
         let at = self.viscous.old_impulse();
         if incremental && at == OldImpulse::Input {
-            impulse::add_old(&m.grid, &m.p, dt, pr.rho, [0.0; 2], &mut ws.u_pre, &mut ws.v_pre);
+            impulse::add_old(
+                &m.grid,
+                &m.p,
+                dt,
+                pr.rho,
+                [0.0; 2],
+                &mut ws.u_pre,
+                &mut ws.v_pre,
+            );
         }
         let io = GridInput {
             u: &ws.u_pre,
@@ -334,10 +351,19 @@ impl Stepper {
                 message,
             })?;
         if incremental && at == OldImpulse::Output {
-            impulse::add_old(&m.grid, &m.p, dt, pr.rho, [0.0; 2], &mut ws.u_new, &mut ws.v_new);
+            impulse::add_old(
+                &m.grid,
+                &m.p,
+                dt,
+                pr.rho,
+                [0.0; 2],
+                &mut ws.u_new,
+                &mut ws.v_new,
+            );
         }
         m.grid.apply_fixed(&mut ws.u_new, &mut ws.v_new);
-        m.grid.fill_ghosts(&mut ws.u_new, &mut ws.v_new, Ghost::Mirror);
+        m.grid
+            .fill_ghosts(&mut ws.u_new, &mut ws.v_new, Ghost::Mirror);
         Ok(())
     }
 
@@ -360,7 +386,8 @@ impl Stepper {
                 *p += q;
             }
         }
-        m.grid.fill_ghosts(&mut ws.u_new, &mut ws.v_new, Ghost::Mirror);
+        m.grid
+            .fill_ghosts(&mut ws.u_new, &mut ws.v_new, Ghost::Mirror);
         info
     }
 
@@ -377,7 +404,15 @@ impl Stepper {
         }
         m.grid.fill_ghosts(&mut ws.du, &mut ws.dv, Ghost::Copy);
         if pr.midpoint() {
-            impulse::half(&m.grid, &m.p, dt, pr.rho, pr.force, &mut ws.u_pre, &mut ws.v_pre);
+            impulse::half(
+                &m.grid,
+                &m.p,
+                dt,
+                pr.rho,
+                pr.force,
+                &mut ws.u_pre,
+                &mut ws.v_pre,
+            );
         }
         let input = G2pInput {
             new: FacePair {
@@ -412,5 +447,61 @@ impl Stepper {
         std::mem::swap(&mut m.u, &mut ws.u_new);
         std::mem::swap(&mut m.v, &mut ws.v_new);
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::Simulation;
+    use crate::scene::{Boundary, PressureSplit, Scene, TransferScheme, ViscousScheme};
+
+    fn cavity() -> Scene {
+        let mut s = Scene::default();
+        s.grid.nx = 12;
+        s.grid.ny = 12;
+        s.boundaries.top = Boundary::Wall {
+            velocity: [1.0, 0.0],
+        };
+        s.schemes.transfer = TransferScheme::Flip;
+        s.schemes.flip = 0.95;
+        s
+    }
+
+    /// Three cavity steps, each projected field discretely divergence-free and finite.
+    fn three_steps(s: &Scene, what: &str) {
+        assert!(s.validate().is_empty(), "{what}: {:?}", s.validate());
+        let mut sim = Simulation::new(s).expect("setup");
+        for _ in 0..3 {
+            let d = sim.step().unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert!(
+                d.kinetic_energy.is_finite() && d.kinetic_energy > 0.0,
+                "{what}: {d:?}"
+            );
+            assert!(d.div_grid_max < 1e-9, "{what}: div {}", d.div_grid_max);
+            assert!(d.div_particle_max.is_finite(), "{what}: {d:?}");
+        }
+    }
+
+    /// Every entry of every scheme registry (G2P, P2G, viscous) runs a lid-driven cavity.
+    #[test]
+    fn every_registered_scheme_runs_a_cavity() {
+        for e in super::g2p::ALL {
+            let mut s = cavity();
+            s.schemes.g2p = e.scheme;
+            three_steps(&s, e.name);
+        }
+        for e in super::p2g::ALL {
+            let mut s = cavity();
+            s.schemes.p2g = e.scheme;
+            three_steps(&s, e.name);
+        }
+        for e in super::viscous::ALL {
+            let mut s = cavity();
+            s.schemes.viscous = e.scheme;
+            if e.scheme == ViscousScheme::Mps {
+                s.schemes.pressure_split = PressureSplit::End;
+            }
+            three_steps(&s, e.name);
+        }
     }
 }

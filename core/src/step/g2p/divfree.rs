@@ -14,9 +14,9 @@
 //! (u/dx, v/dy) so the rule is consistent for `dx != dy`. One stencil per particle is counted
 //! in [`super::G2pInfo`] (fallback: eps = 0).
 
+use super::G2pInfo;
 use super::nodes::{Comp, EpsRule, Loc, nearest_corner, pressure_cell};
 use super::pointwise::{Faces, PointScheme};
-use super::G2pInfo;
 use crate::grid::MacGrid;
 use crate::interp::divfree::{self, DivFreeCell};
 use crate::interp::shape::{EpsChoice, EpsParams};
@@ -129,8 +129,7 @@ impl PointScheme for Divfree {
             EpsRule::Optimum => match divfree_test_corner(g, &l) {
                 Some((ti, tj)) => {
                     let slot = ((ti - l.ci) + 2 * (tj - l.cj)) as usize;
-                    *cache.eps[slot]
-                        .get_or_insert_with(|| divfree_eps_at(g, &f.un, &f.vn, ti, tj))
+                    *cache.eps[slot].get_or_insert_with(|| divfree_eps_at(g, &f.un, &f.vn, ti, tj))
                 }
                 None => (0.0, true),
             },
@@ -154,7 +153,6 @@ impl PointScheme for Divfree {
             },
         )
     }
-
 
     fn divergence(&self, f: &Faces, x: f64, y: f64) -> f64 {
         let g = f.grid;

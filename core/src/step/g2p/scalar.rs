@@ -3,9 +3,9 @@
 //! The per-component choice (eps, test node) is made once from `new` and reused for `delta`,
 //! so `I(delta) = I(new) - I(old)` holds for the FLIP increment.
 
+use super::G2pInfo;
 use super::nodes::{Comp, Loc};
 use super::pointwise::{Faces, PointScheme};
-use super::G2pInfo;
 use crate::interp::rbf_mq;
 
 /// Per-component choice shared by `new` and `delta`: eps (`rbf_mq`) and test node
@@ -54,7 +54,11 @@ pub(super) fn bilinear<const G: bool>(c: &Comp, l: &Loc, f: [f64; 4]) -> [f64; 3
 
 /// Scale a local-coordinate gradient `(d/dxi, d/deta)` to physical units.
 #[inline]
-pub(super) fn physical<const G: bool>(c: &Comp, v: f64, grad: impl FnOnce() -> (f64, f64)) -> [f64; 3] {
+pub(super) fn physical<const G: bool>(
+    c: &Comp,
+    v: f64,
+    grad: impl FnOnce() -> (f64, f64),
+) -> [f64; 3] {
     if G {
         let (sx, sy) = (2.0 * c.inv_h[0], 2.0 * c.inv_h[1]);
         let (gx, gy) = grad();

@@ -60,7 +60,13 @@ fn max_divergence(grid: &MacGrid, new: FacePair<'_>, s: G2pScheme, eps: EpsSpec)
 #[test]
 fn registry_covers_every_scheme_under_its_scene_name() {
     let names = [
-        "bilinear", "rbf_mq", "rbf_bubble", "aniso_bubble", "bicubic", "divfree", "mac_linear",
+        "bilinear",
+        "rbf_mq",
+        "rbf_bubble",
+        "aniso_bubble",
+        "bicubic",
+        "divfree",
+        "mac_linear",
     ];
     assert_eq!(super::ALL.len(), names.len());
     for (e, n) in super::ALL.iter().zip(names) {

@@ -78,7 +78,8 @@ mod tests {
     #[test]
     fn every_scheme_transfers_a_uniform_field() {
         for e in ALL {
-            let parsed: P2gScheme = serde_json::from_value(serde_json::json!(e.name)).expect("name");
+            let parsed: P2gScheme =
+                serde_json::from_value(serde_json::json!(e.name)).expect("name");
             assert_eq!(parsed, e.scheme);
             let mut s = Scene::default();
             s.grid.nx = 8;
