@@ -38,9 +38,7 @@ pub fn manage(
         if r.is_empty() {
             empty.push(c);
         } else if r.len() > cap {
-            for p in r.start + cap..r.end {
-                keep[p] = false;
-            }
+            keep[r.start + cap..r.end].fill(false);
             removed = true;
         }
     }

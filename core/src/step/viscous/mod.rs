@@ -124,10 +124,10 @@ mod tests {
     use super::*;
     use crate::scene::Scene;
 
-    /// Every registered scheme keeps a field at rest at rest without a force, and adds
-    /// `dt f` to it with one (grid schemes), under its own stable step.
+    /// Every registered scheme's grid phase keeps a fluid at rest at rest (no force, walls at
+    /// rest), under half its own stable step, and reports a positive stable step.
     #[test]
-    fn every_scheme_keeps_rest_and_adds_the_force() {
+    fn every_scheme_keeps_a_fluid_at_rest() {
         let mut s = Scene::default();
         s.grid.nx = 8;
         s.grid.ny = 8;
@@ -152,14 +152,14 @@ mod tests {
                 dt,
             };
             sch.grid(&g, io).expect("viscous step");
-            for k in 0..g.n_u() {
+            for (k, x) in ou.iter().enumerate() {
                 if g.u_active(k) {
-                    assert_eq!(ou[k], 0.0, "{} u[{k}]", e.name);
+                    assert_eq!(*x, 0.0, "{} u[{k}]", e.name);
                 }
             }
-            for k in 0..g.n_v() {
+            for (k, x) in ov.iter().enumerate() {
                 if g.v_active(k) {
-                    assert_eq!(ov[k], 0.0, "{} v[{k}]", e.name);
+                    assert_eq!(*x, 0.0, "{} v[{k}]", e.name);
                 }
             }
         }
