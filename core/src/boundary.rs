@@ -1,5 +1,5 @@
 //! Open boundaries for the particles: injection at inflows (removal at outflows and the
-//! wall/solid hit rule live in the stepper's advection).
+//! wall/solid hit rule live in [`crate::step::advect`]).
 //!
 //! Each inflow side is split into lanes, `k` per cell (the seeding lattice spacing
 //! `l0 = h / k`), at the lattice positions along the side inside the inflow span. A lane emits a

@@ -13,7 +13,8 @@
 //!   bottom-row velocity (the sign of the wall shear) behind the step, measured from the step
 //!   face in step heights, linear interpolation between cell centres (sub-cell).
 //!
-//! Owns: these metric definitions. Must not depend on the stepper.
+//! Owns: these metric definitions (all of them: the run controller only gathers them). Must not
+//! depend on the step or the run controller.
 
 use crate::grid::{MacGrid, inflow_speed};
 use crate::output::fields::{CentreSampler, FieldSet, Fields};

@@ -39,9 +39,11 @@
 //!   it keeps linear data linear). The bilinear sampler never needs these.
 //! * corners beyond two walls compose both rules (they commute).
 //!
-//! Solid blocks get no ghost rule of their own: a stencil or ring next to a solid reads the
-//! face values stored inside it (zero: the grid holds solid faces at rest), so the ring rules
-//! do not detect a solid in their ring; the particle-divergence diagnostic skips solid cells.
+//! Solid blocks get no ghost rule here: the faces inside a solid hold the ghost values that
+//! [`MacGrid::fill_ghosts`] writes into the grid fields (the mirror `-u` of the adjacent fluid
+//! face for the velocity, its copy for the increment, zero deeper inside), and stencils and
+//! rings next to a solid read those; the ring rules do not detect a solid in their ring. The
+//! particle-divergence diagnostic skips solid cells.
 //!
 //! # Diagnostics
 //! [`G2pInfo`] counts stencils and fallbacks for the schemes that can fall back: `rbf_mq`
