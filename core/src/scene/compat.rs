@@ -260,7 +260,15 @@ pub const RULES: &[Rule] = &[
             matches!(
                 s.output.reference,
                 Some(Reference::BackwardFacingStep { .. })
-            ) && crate::metrics::step_geometry(s).is_none()
+            ) && crate::geometry::step::step_geometry(
+                s.solids.iter().map(|b| [b.x0, b.y0, b.x1, b.y1]),
+                s.domain.height,
+                match &s.boundaries.left {
+                    Boundary::Inflow { from, .. } => *from,
+                    _ => None,
+                },
+            )
+            .is_none()
         },
         example: r#"{"output": {"reference": {"kind": "backward_facing_step"}}}"#,
     },
