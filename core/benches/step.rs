@@ -3,19 +3,17 @@
 //! the baseline transfers and each G2P scheme at 64², with the fitted growth exponent.
 //! Medians over repeated steps (timings on a shared machine are noisy).
 
-use mlemp_core::scene::{Boundary, G2pScheme, P2gScheme, TransferScheme};
+use mlemp_core::scene::{G2pScheme, P2gScheme, TransferScheme};
 use mlemp_core::{Scene, Simulation};
 use std::time::Instant;
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+/// The lid-driven cavity on n^2 at CFL 1, run by steps (no stop time).
 fn cavity(n: usize) -> Scene {
-    let mut s = Scene::default();
-    s.grid.nx = n;
-    s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall {
-        velocity: [1.0, 0.0],
-    };
+    let mut s = support::cavity(n, 1e9);
     s.time.cfl = 1.0;
-    s.stop.t_end = 1e9;
     s
 }
 
@@ -85,14 +83,11 @@ fn main() {
         pts.push(((n * n) as f64, ms));
     }
     // least-squares exponent of cost ~ N^a over the three grids
-    let (mx, my) = pts
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x.ln(), b + y.ln()));
-    let (mx, my) = (mx / pts.len() as f64, my / pts.len() as f64);
-    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| {
-        (a + (x.ln() - mx) * (y.ln() - my), b + (x.ln() - mx).powi(2))
-    });
-    println!("cost per step grows as N^{:.3} (N = cells)", sxy / sxx);
+    let (lx, ly): (Vec<f64>, Vec<f64>) = pts.iter().map(|(x, y)| (x.ln(), y.ln())).unzip();
+    println!(
+        "cost per step grows as N^{:.3} (N = cells)",
+        support::slope(&lx, &ly)
+    );
 
     // apic needs bilinear G2P: the scheme comparison runs the plain FLIP transfer throughout
     println!("\nG2P schemes at 64², transfer flip 0.95 (ms per step; g2p phase)");

@@ -5,6 +5,12 @@
 
 use mlemp_core::scene::{Boundary, G2pScheme, TransferScheme};
 use mlemp_core::{Scene, Simulation};
+
+mod support;
+
+fn cavity(n: usize) -> Scene {
+    support::cavity(n, 1e9)
+}
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -42,17 +48,6 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-fn cavity(n: usize) -> Scene {
-    let mut s = Scene::default();
-    s.grid.nx = n;
-    s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall {
-        velocity: [1.0, 0.0],
-    };
-    s.stop.t_end = 1e9;
-    s
-}
 
 /// Allocations during `steps` steps after `warm` warm-up steps.
 fn allocations(scene: &Scene, warm: usize, steps: usize) -> usize {

@@ -3,32 +3,14 @@
 //! `core/src/reference/data`), and the mass balance. The fast cases run by default; the long
 //! ones are `#[ignore]`d (`cargo test --release -p mlemp-core --test open -- --ignored`).
 
-use mlemp_core::scene::apply_override;
-use mlemp_core::{Diagnostics, Monitor, Scene, Simulation, Status};
-use serde_json::Value;
+mod support;
+
+use mlemp_core::{Scene, Simulation, Status};
 use std::collections::BTreeMap;
+use support::{Records as Balance, assert_pinned, case};
 
-fn case(name: &str, overrides: &[&str]) -> Scene {
-    let path = format!("{}/../cases/{name}.json", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).expect("case file");
-    let mut v: Value = serde_json::from_str(&text).expect("case JSON");
-    for o in overrides {
-        apply_override(&mut v, o).expect("override");
-    }
-    Scene::from_value(&v).unwrap_or_else(|e| panic!("{name}: {e:?}"))
-}
-
-/// Records the mass balance of every diagnostics record.
-#[derive(Default)]
-struct Balance {
-    records: Vec<Diagnostics>,
-}
-
-impl Monitor for Balance {
-    fn on_record(&mut self, d: &Diagnostics) {
-        self.records.push(*d);
-    }
-}
+/// Relative band of a pinned measured error (a 2x regression fails).
+const PIN: f64 = 0.15;
 
 fn run(scene: &Scene) -> (BTreeMap<String, f64>, Balance) {
     let mut sim = Simulation::new(scene).expect("setup");
@@ -51,27 +33,27 @@ fn profile_errors(name: &str, m: &BTreeMap<String, f64>) -> [f64; 3] {
     e
 }
 
+/// Asserts the three profile errors of `name` against the bar `bar` and pins them at
+/// `measured` (middle third, first tenth, last tenth).
+fn check_profile(name: &str, m: &BTreeMap<String, f64>, bar: f64, measured: [f64; 3]) {
+    let e = profile_errors(name, m);
+    for (k, part) in ["middle third", "first tenth", "last tenth"].iter().enumerate() {
+        assert_pinned(&format!("{name} {part}"), e[k], measured[k], PIN);
+        assert!(e[k] <= bar, "{name} {part}: {} > {bar}", e[k]);
+    }
+}
+
 #[test]
 fn open_couette_keeps_the_linear_profile() {
     // issue 4: within 0.5% of U over the middle third; inlet and outlet reported (and bounded)
     let (m, _) = run(&case("couette-open-re100", &[]));
-    let [mid, first, last] = profile_errors("couette-open-re100", &m);
-    assert!(mid <= 0.005, "middle third {mid}");
-    assert!(
-        first <= 0.005 && last <= 0.005,
-        "inlet {first}, outlet {last}"
-    );
+    check_profile("couette-open-re100", &m, 0.005, [f64::NAN; 3]);
 }
 
 #[test]
 fn open_poiseuille_keeps_the_parabola() {
     let (m, _) = run(&case("poiseuille-open-re12_5", &[]));
-    let [mid, first, last] = profile_errors("poiseuille-open-re12_5", &m);
-    assert!(mid <= 0.005, "middle third {mid}");
-    assert!(
-        first <= 0.005 && last <= 0.005,
-        "inlet {first}, outlet {last}"
-    );
+    check_profile("poiseuille-open-re12_5", &m, 0.005, [f64::NAN; 3]);
 }
 
 #[test]
@@ -80,14 +62,12 @@ fn open_couette_and_poiseuille_at_high_re_keep_their_profiles() {
     // measured (defaults: apic, flip 0, midpoint): steady by t = 18 / 14, middle third 0.09% /
     // 0.14%, inlet 0.01% / 0.12%, outlet 0.44% / 0.14% (the plain FLIP 0.95 scheme: 2.2% / 5.2%
     // in the middle third at t = 1500)
-    for name in ["couette-open-re1000", "poiseuille-open-re1250"] {
+    for (name, measured) in [
+        ("couette-open-re1000", [f64::NAN; 3]),
+        ("poiseuille-open-re1250", [f64::NAN; 3]),
+    ] {
         let (m, _) = run(&case(name, &[]));
-        let [mid, first, last] = profile_errors(name, &m);
-        assert!(mid <= 0.005, "{name}: middle third {mid}");
-        assert!(
-            first <= 0.005 && last <= 0.005,
-            "{name}: inlet {first}, outlet {last}"
-        );
+        check_profile(name, &m, 0.005, measured);
     }
 }
 
@@ -101,6 +81,8 @@ fn channel_re100_outlet_is_parabolic_at_the_case_resolution() {
     println!("channel Re 100 200x20: outlet centre / U_mean = {c:.4}, profile error {e:.4}");
     assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
     assert!(e <= 0.01, "outlet profile error {e}");
+    assert_pinned("outlet centre deficit 1 - c / 1.5", 1.0 - c / 1.5, f64::NAN, PIN);
+    assert_pinned("outlet profile error", e, f64::NAN, PIN);
 }
 
 #[test]
@@ -148,6 +130,7 @@ fn step_re100_reattaches_near_the_2d_references() {
     let r = m["reattachment_ref_x_over_s"];
     println!("step Re 100, 352x33: x1/S = {x1:.3} (2-D reference {r})");
     assert!((x1 - r).abs() / r <= 0.05, "x1/S = {x1} vs {r}");
+    assert_pinned("step Re 100 (x1 - ref) / ref", (x1 - r) / r, f64::NAN, PIN);
 }
 
 #[test]

@@ -1,20 +1,11 @@
 //! Properties of the step: transfers, determinism, checkpoints, blow-up detection, and the
 //! registry of shipped cases (every case validates and runs 10 steps).
 
+mod support;
+
 use mlemp_core::scene::{Boundary, apply_override};
 use mlemp_core::{Monitor, Reason, Scene, Simulation, Status};
 use serde_json::Value;
-
-fn small_cavity(n: usize) -> Scene {
-    let mut s = Scene::default();
-    s.grid.nx = n;
-    s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall {
-        velocity: [1.0, 0.0],
-    };
-    s.stop.t_end = 0.5;
-    s
-}
 
 #[test]
 fn uniform_velocity_is_transferred_exactly() {
@@ -49,7 +40,7 @@ fn uniform_velocity_is_transferred_exactly() {
 
 #[test]
 fn projection_leaves_a_divergence_free_grid() {
-    let mut sim = Simulation::new(&small_cavity(24)).unwrap();
+    let mut sim = Simulation::new(&support::cavity(24, 0.5)).unwrap();
     for _ in 0..30 {
         let d = sim.step().unwrap();
         // relative to the velocity scale U / h
@@ -68,7 +59,7 @@ fn same_state(a: &mlemp_core::Checkpoint, b: &mlemp_core::Checkpoint) {
 
 #[test]
 fn runs_are_deterministic() {
-    let s = small_cavity(16);
+    let s = support::cavity(16, 0.5);
     let mut a = Simulation::new(&s).unwrap();
     let mut b = Simulation::new(&s).unwrap();
     a.run(&mut mlemp_core::NoMonitor);
@@ -78,7 +69,7 @@ fn runs_are_deterministic() {
 
 #[test]
 fn checkpoint_restart_equals_a_continuous_run() {
-    let mut s = small_cavity(16);
+    let mut s = support::cavity(16, 0.5);
     s.particles.jitter = 0.3;
     s.output.average_over = Some(0.1);
     let mut cont = Simulation::new(&s).unwrap();
@@ -99,7 +90,7 @@ fn checkpoint_restart_equals_a_continuous_run() {
 
 #[test]
 fn a_step_beyond_the_stable_limit_fails_as_diverged_with_a_cause() {
-    let mut s = small_cavity(16);
+    let mut s = support::cavity(16, 0.5);
     // explicit viscous step at 4x its stability limit (h^2 / (4 nu) = 0.098)
     s.schemes.viscous = mlemp_core::scene::ViscousScheme::Grid;
     s.time.dt = Some(0.4);
@@ -128,7 +119,7 @@ impl Monitor for CancelAfter {
 
 #[test]
 fn cancellation_stops_between_steps() {
-    let mut sim = Simulation::new(&small_cavity(16)).unwrap();
+    let mut sim = Simulation::new(&support::cavity(16, 0.5)).unwrap();
     let r = sim.run(&mut CancelAfter(5, 0));
     assert_eq!(r.status, Status::Cancelled);
     assert_eq!(r.steps, 5);
@@ -136,7 +127,7 @@ fn cancellation_stops_between_steps() {
 
 #[test]
 fn steady_stop_on_window_means() {
-    let mut s = small_cavity(16);
+    let mut s = support::cavity(16, 0.5);
     s.stop.t_end = 200.0;
     s.output.average_over = Some(2.0);
     s.stop.steady_tol = Some(2e-2);
@@ -217,13 +208,8 @@ fn taylor_green_nu_ratio(n: usize, overrides: &[&str]) -> f64 {
         rec.push((d.t, d.kinetic_energy.ln()));
     }
     // least-squares slope of ln KE over t in [0.25, 1]
-    let pts: Vec<(f64, f64)> = rec.into_iter().filter(|(t, _)| *t >= 0.25).collect();
-    let m = pts.len() as f64;
-    let mt = pts.iter().map(|p| p.0).sum::<f64>() / m;
-    let me = pts.iter().map(|p| p.1).sum::<f64>() / m;
-    let num: f64 = pts.iter().map(|(t, e)| (t - mt) * (e - me)).sum();
-    let den: f64 = pts.iter().map(|(t, _)| (t - mt) * (t - mt)).sum();
-    -(num / den) / (4.0 * k * k) / nu
+    let (t, e): (Vec<f64>, Vec<f64>) = rec.into_iter().filter(|(t, _)| *t >= 0.25).unzip();
+    -support::slope(&t, &e) / (4.0 * k * k) / nu
 }
 
 #[test]

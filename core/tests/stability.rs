@@ -3,27 +3,20 @@
 //!
 //! Default tier (a few seconds in all): CFL sweep, dt beyond the viscous limit, eps -> 0 end to
 //! end, particle-count / disorder / clustering extremes, tiny grids, the inviscid closed-box
-//! Taylor–Green energy bound and the periodic Taylor–Green decay rate at three resolutions.
+//! Taylor–Green energy bound (the periodic Taylor–Green decay and its observed order are in
+//! `convergence.rs`).
 //! Ignored (minutes; run with `nice cargo test -p mlemp-core --test stability -- --ignored
 //! --nocapture --test-threads 1`): cavity Re 3200 / 5000 on 128^2, the 1024^2 grid, and
 //! 100,000 steps of cavity Re 100 on 32^2. Their measured numbers are quoted at each test.
+
+mod support;
 
 use mlemp_core::scene::{
     Boundary, EpsSpec, G2pScheme, PressureSplit, TransferScheme, ViscousScheme, Vortex,
 };
 use mlemp_core::{Diagnostics, Monitor, Reason, Scene, Simulation, Status};
 use std::f64::consts::PI;
-
-fn cavity(n: usize, t_end: f64) -> Scene {
-    let mut s = Scene::default();
-    s.grid.nx = n;
-    s.grid.ny = n;
-    s.boundaries.top = Boundary::Wall {
-        velocity: [1.0, 0.0],
-    };
-    s.stop.t_end = t_end;
-    s
-}
+use support::cavity;
 
 /// Check the run contract of a finished run: success means finite output fields, failure means
 /// `diverged` with a named cause.
@@ -148,32 +141,48 @@ fn particle_energy(sim: &Simulation) -> f64 {
 // ---------------------------------------------------------------------------------------------
 // Time step extremes
 
-#[test]
-fn cfl_sweep_runs_or_fails_with_a_cause() {
-    for scheme in [ViscousScheme::Grid, ViscousScheme::GridImplicit] {
-        for cfl in [0.1, 0.5, 1.0, 2.0, 3.0] {
+/// CFL numbers of the sweeps.
+const CFLS: [f64; 5] = [0.1, 0.5, 1.0, 2.0, 3.0];
+
+/// The 16^2 cavity to t = 2 at each CFL of [`CFLS`] with `set` applied: checks the run
+/// contract and returns, per CFL, whether the run succeeded (a failure is `diverged` with a
+/// named cause, checked by [`contract`]).
+fn cfl_sweep(label: &str, set: impl Fn(&mut Scene)) -> Vec<(f64, Status)> {
+    CFLS.iter()
+        .map(|&cfl| {
             let mut s = cavity(16, 2.0);
-            s.schemes.viscous = scheme;
+            set(&mut s);
             s.time.cfl = cfl;
             let (st, _, n, _) = check(&s);
-            println!("{scheme:?} cfl {cfl}: {st:?}, {n} particles");
-        }
+            println!("{label} cfl {cfl}: {st:?}, {n} particles");
+            (cfl, st)
+        })
+        .collect()
+}
+
+/// Every CFL of the sweep runs to the end (as measured, and as the README says).
+fn all_succeed() -> Vec<(f64, Status)> {
+    CFLS.iter().map(|&c| (c, Status::Succeeded)).collect()
+}
+
+#[test]
+fn cfl_sweep_runs_at_every_cfl_up_to_3() {
+    for scheme in [ViscousScheme::Grid, ViscousScheme::GridImplicit] {
+        let r = cfl_sweep(&format!("{scheme:?}"), |s| s.schemes.viscous = scheme);
+        assert_eq!(r, all_succeed(), "{scheme:?}");
     }
 }
 
 #[test]
-fn cfl_sweep_with_apic_and_the_midpoint_split_runs_or_fails_with_a_cause() {
+fn cfl_sweep_with_apic_and_the_midpoint_split_runs_at_every_cfl_up_to_3() {
     // the cavity cases' schemes
     for flip in [0.0, 0.95] {
-        for cfl in [0.1, 0.5, 1.0, 2.0, 3.0] {
-            let mut s = cavity(16, 2.0);
+        let r = cfl_sweep(&format!("apic flip {flip} midpoint"), |s| {
             s.schemes.transfer = TransferScheme::Apic;
             s.schemes.pressure_split = PressureSplit::Midpoint;
             s.schemes.flip = flip;
-            s.time.cfl = cfl;
-            let (st, _, n, _) = check(&s);
-            println!("apic flip {flip} midpoint cfl {cfl}: {st:?}, {n} particles");
-        }
+        });
+        assert_eq!(r, all_succeed(), "apic flip {flip}");
     }
 }
 
@@ -441,91 +450,6 @@ fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
     assert!(grid.iter().all(|&e| e <= grid[0] * (1.0 + 1e-12)));
 }
 
-/// The shipped case `cases/taylor-green-re100.json` on n^2: periodic unit box,
-/// u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01 (Re = U L / nu = 100),
-/// to t = 1. Returns (relative error of the energy decay rate fitted over every step against
-/// 16 pi^2 nu, max |u - u_exact| / (U0 F(t)) at cell centres at t = 1).
-fn periodic_taylor_green(n: usize, plain_flip: bool) -> (f64, f64) {
-    let path = format!(
-        "{}/../cases/taylor-green-re100.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let mut s = Scene::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let nu = s.nu();
-    assert_eq!((nu, s.stop.t_end), (0.01, 1.0));
-    assert!(s.boundaries.periodic_x() && s.boundaries.periodic_y());
-    assert_eq!(
-        s.initial.vortex,
-        Some(Vortex::TaylorGreen {
-            amplitude: 1.0,
-            half_waves: [2, 2],
-        })
-    );
-    s.grid.nx = n;
-    s.grid.ny = n;
-    if plain_flip {
-        s.schemes.transfer = TransferScheme::Flip;
-        s.schemes.flip = 0.95;
-        s.schemes.pressure_split = PressureSplit::End;
-    }
-    let mut sim = Simulation::new(&s).unwrap();
-    let (mut ts, mut ls) = (Vec::new(), Vec::new());
-    while sim.clock().time < 1.0 - 1e-12 {
-        let d = sim.advance().unwrap();
-        ts.push(d.t);
-        ls.push(d.kinetic_energy.ln());
-    }
-    let m = ts.len() as f64;
-    let (mt, ml) = (ts.iter().sum::<f64>() / m, ls.iter().sum::<f64>() / m);
-    let slope = ts
-        .iter()
-        .zip(&ls)
-        .map(|(t, l)| (t - mt) * (l - ml))
-        .sum::<f64>()
-        / ts.iter().map(|t| (t - mt).powi(2)).sum::<f64>();
-    // E ~ exp(-4 nu k^2 t), k = 2 pi
-    let exact = 16.0 * PI * PI * nu;
-    let rate_err = (-slope - exact) / exact;
-    let t = sim.clock().time;
-    let amp = (-8.0 * PI * PI * nu * t).exp();
-    let f = sim.fields();
-    let mut emax = 0.0f64;
-    for j in 0..n {
-        for i in 0..n {
-            let (x, y) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
-            let ue = amp * (2.0 * PI * x).sin() * (2.0 * PI * y).cos();
-            let ve = -amp * (2.0 * PI * x).cos() * (2.0 * PI * y).sin();
-            emax = emax
-                .max((f.fields.u[j * n + i] - ue).abs())
-                .max((f.fields.v[j * n + i] - ve).abs());
-        }
-    }
-    (rate_err, emax / amp)
-}
-
-#[test]
-fn periodic_taylor_green_plain_flip_decays_at_the_analytic_rate_to_first_order() {
-    // Exact: E(t) = (U0^2 / 4) exp(-16 pi^2 nu t) (refdata/analytic.md section 4, k = 2 pi).
-    // Measured (the plain FLIP 0.95 transfer with the `end` split, cfl 0.5): decay-rate error +21.7 % / +12.4 % / +6.9 % at
-    // 16^2 / 32^2 / 64^2 (observed order 0.81, 0.85), velocity error 18 % / 10 % / 5.3 %. The
-    // scheme decays too fast: the excess is an effective viscosity 2.2e-3 / 1.2e-3 / 6.9e-4,
-    // first order in h (the PIC share of the blend: (1 - flip) h^2 / dt ~ h at fixed CFL).
-    let ns = [16, 32, 64];
-    let r: Vec<(f64, f64)> = ns.iter().map(|&n| periodic_taylor_green(n, true)).collect();
-    for (n, (re, ue)) in ns.iter().zip(&r) {
-        println!("periodic TG {n}^2: decay-rate error {re:+.4}, velocity error {ue:.4}");
-    }
-    for w in r.windows(2) {
-        let order = (w[0].0 / w[1].0).log2();
-        let order_u = (w[0].1 / w[1].1).log2();
-        println!("  observed order: rate {order:.2}, velocity {order_u:.2}");
-        assert!(order > 0.7 && order_u > 0.7, "order {order}, {order_u}");
-    }
-    // decays too fast, never too slow (dissipative, not energy-producing), and 64^2 is close
-    assert!(r.iter().all(|&(re, _)| re > 0.0));
-    assert!(r[2].0 < 0.08, "64^2 decay-rate error {}", r[2].0);
-    assert!(r[2].1 < 0.06, "64^2 velocity error {}", r[2].1);
-}
 
 // ---------------------------------------------------------------------------------------------
 // eps -> 0 end to end
@@ -837,28 +761,3 @@ fn long_run_stays_bounded() {
     );
 }
 
-#[test]
-fn periodic_taylor_green_default_schemes_decay_at_the_analytic_rate() {
-    // The defaults (apic, flip 0, midpoint split; the particles start with the exact velocity
-    // gradient as their affine part): no projection dissipation and no PIC smoothing. Measured
-    // (cfl 0.5): decay-rate error +0.42 % / -1.00 % / -0.57 % at 16^2 / 32^2 / 64^2, velocity error
-    // at t = 1 0.84 % / 0.83 % / 0.43 %. What is left is the time discretisation (fixed CFL, so
-    // dt ~ h): the backward-Euler viscous step under-damps by about dt nu k^2 / 2 (0.3 % at 64^2),
-    // and -0.57 % in the rate is the 0.45 % amplitude excess at t = 1. (With the affine part
-    // starting at zero the first transfer smeared the mode by 5.6 % at 16^2, which at 64^2
-    // happened to cancel the under-damping: 0.07 %.)
-    let ns = [16, 32, 64];
-    let r: Vec<(f64, f64)> = ns
-        .iter()
-        .map(|&n| periodic_taylor_green(n, false))
-        .collect();
-    for (n, (re, ue)) in ns.iter().zip(&r) {
-        println!("periodic TG {n}^2 (defaults): decay-rate error {re:+.4}, velocity error {ue:.4}");
-    }
-    assert!(r.iter().all(|&(re, _)| re.abs() < 0.015), "{r:?}");
-    assert!(r.iter().all(|&(_, ue)| ue < 0.01), "{r:?}");
-    // an order of magnitude better than the plain FLIP transfer at every resolution (its
-    // velocity errors: 18 % / 10 % / 5.3 %)
-    let plain = periodic_taylor_green(32, true);
-    assert!(r[1].1 < 0.1 * plain.1, "{} vs plain {}", r[1].1, plain.1);
-}

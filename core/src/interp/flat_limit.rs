@@ -7,11 +7,9 @@
 //! block-triangular Toeplitz system `sum_{m <= n} A_{n-m} y_m = f delta_{n,s}`, `n < L`,
 //! `y_m = alpha_{m-s}`; any solution has exact leading blocks, so `L = K + 2s + 1` yields
 //! `alpha_{-s}..alpha_K`. The pole order `s` is found by rank increments:
-//! `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` (SVD rank, relative tolerance 1e-10;
-//! singular values by pivoted QR + one-sided Jacobi). The minimum-norm solution is computed by
-//! a complete orthogonal decomposition (pivoted QR truncated at the known rank
-//! `rank(T_{s+1}) + (L - s - 1) N`, then LQ), which equals the report's SVD minimum-norm
-//! solution for the same rank and is about 4x cheaper. Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
+//! `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` (SVD rank, relative tolerance 1e-10).
+//! The minimum-norm solution is the truncated-SVD pseudo-inverse `y = V_r S_r^-1 U_r^T b` at
+//! the known rank `r = rank(T_{s+1}) + (L - s - 1) N` (nalgebra's dense SVD throughout). Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
 //!
 //! **Units.** eps and the returned `P_m` are in *local* units: `L^2 = max_ij r_ij^2 / 8`, so a
 //! square stencil of half-width a has `L = a` and the result matches
@@ -29,9 +27,9 @@
 //! here returns a non-finite value in `Ok`.
 //!
 //! The optimum-eps ring for scattered particles (report 6.4 step 5) is not implemented here;
-//! callers pass eps (0 = flat limit). Depends only on the private dense SVD.
+//! callers pass eps (0 = flat limit). Depends only on nalgebra's dense SVD.
 
-use super::dense;
+use nalgebra::{DMatrix, Dyn, SVD};
 
 /// Parameters of the expansion. See the module docs for the rules.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -205,6 +203,69 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
     t
 }
 
+/// SVD (singular values nonincreasing; `U`, `V^T` when `vectors`) of the column-major
+/// `dim x dim` matrix `t`.
+///
+/// # Errors
+/// `None` for non-finite entries or when nalgebra's SVD does not converge in `200 dim`
+/// iterations.
+fn svd(t: &[f64], dim: usize, vectors: bool) -> Option<SVD<f64, Dyn, Dyn>> {
+    if t.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let m = DMatrix::from_column_slice(dim, dim, t);
+    SVD::try_new(m, vectors, vectors, f64::EPSILON, 200 * dim.max(1))
+}
+
+/// Singular values (nonincreasing) of the column-major `dim x dim` matrix `t`.
+///
+/// # Errors
+/// `None` as for [`svd`].
+fn singular_values(t: &[f64], dim: usize) -> Option<Vec<f64>> {
+    Some(svd(t, dim, false)?.singular_values.as_slice().to_vec())
+}
+
+/// Numerical rank: singular values above `rel_tol * max`.
+fn rank(sv: &[f64], rel_tol: f64) -> usize {
+    let cut = rel_tol * sv.iter().fold(0.0f64, |a, &b| a.max(b));
+    sv.iter().filter(|&&x| x > cut).count()
+}
+
+/// Minimum-norm solution of `T y = b` (`T` column-major `dim x dim`) by the truncated SVD
+/// pseudo-inverse `y = sum_{k < r} v_k (u_k . b) / s_k`, `r = min(max_rank,
+/// #{s_k > rcond s_0})`.
+///
+/// # Errors
+/// `None` as for [`svd`].
+fn min_norm_solve(
+    t: &[f64],
+    dim: usize,
+    b: &[f64],
+    max_rank: usize,
+    rcond: f64,
+) -> Option<Vec<f64>> {
+    let svd = svd(t, dim, true)?;
+    let (u, v_t, s) = (svd.u.as_ref()?, svd.v_t.as_ref()?, &svd.singular_values);
+    let s0 = s[0];
+    let r = (0..max_rank.min(dim))
+        .take_while(|&k| s[k] > rcond * s0 && s[k].is_finite())
+        .count();
+    let mut y = vec![0.0; dim];
+    for k in 0..r {
+        let c = u
+            .column(k)
+            .iter()
+            .zip(b)
+            .map(|(ui, bi)| ui * bi)
+            .sum::<f64>()
+            / s[k];
+        for (yi, vi) in y.iter_mut().zip(v_t.row(k).iter()) {
+            *yi += c * vi;
+        }
+    }
+    Some(y)
+}
+
 /// Block-Toeplitz Laurent solve: for `A(eps) = sum_k eps^k A_k` (`blocks(k)` gives the
 /// row-major `n x n` block `A_k`, `A_0` included) finds the pole order `s` by rank increments
 /// and returns `(s, [alpha_{-s}, ..., alpha_K])` (blocks of length n, `K = params.terms`) of
@@ -233,11 +294,9 @@ pub(crate) fn laurent_solve(
     let mut pole = None;
     for l in 1..=max_s + 1 {
         grow(&mut a, l);
-        let sv = dense::singular_values(toeplitz(&a, n, l), n * l, n * l);
-        let rank = dense::rank(&sv, params.rank_tol);
-        if sv.iter().any(|x| !x.is_finite()) {
-            return Err(FlatLimitError::NonFiniteResult);
-        }
+        let t = toeplitz(&a, n, l);
+        let sv = singular_values(&t, n * l).ok_or(FlatLimitError::NonFiniteResult)?;
+        let rank = rank(&sv, params.rank_tol);
         if rank.saturating_sub(prev_rank) >= n {
             pole = Some(l - 1);
             break;
@@ -262,7 +321,8 @@ pub(crate) fn laurent_solve(
     }
     // rank(T_L) = rank(T_{s+1}) + (L - s - 1) n once the increments have reached n
     let rank_l = prev_rank + (l - s) * n;
-    let (y, _) = dense::min_norm_solve(toeplitz(&a, n, l), dim, dim, &b, rank_l, params.rcond);
+    let y = min_norm_solve(&toeplitz(&a, n, l), dim, &b, rank_l, params.rcond)
+        .ok_or(FlatLimitError::NonFiniteResult)?;
     let alpha: Vec<f64> = y[..keep].iter().map(|v| v * fmax).collect();
     if alpha.iter().any(|v| !v.is_finite()) {
         return Err(FlatLimitError::NonFiniteResult);
@@ -625,6 +685,48 @@ mod tests {
 
     const SQUARE: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
 
+    /// nalgebra's SVD behind the rank rule and the minimum-norm solve: the singular values keep
+    /// the Frobenius norm, and a rank-deficient consistent system (a duplicated column) gets
+    /// its minimum-norm solution (the duplicated columns share the weight equally).
+    #[test]
+    fn singular_values_and_min_norm_solve() {
+        let (m, n) = (5, 5);
+        let a: Vec<f64> = (0..m * n)
+            .map(|k| ((k * 7 + 3) % 11) as f64 - 5.0)
+            .collect();
+        let sv = singular_values(&a, n).expect("finite");
+        let fro: f64 = a.iter().map(|x| x * x).sum();
+        assert!((sv.iter().map(|x| x * x).sum::<f64>() - fro).abs() < 1e-12 * fro);
+        assert!(sv.windows(2).all(|w| w[0] >= w[1]), "{sv:?}");
+        let mut b = vec![0.0; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                b[j * 4 + i] = ((i * 3 + j * 5) % 7) as f64 + if i == j { 2.0 } else { 0.0 };
+            }
+        }
+        for i in 0..4 {
+            b[3 * 4 + i] = b[i];
+        }
+        assert_eq!(rank(&singular_values(&b, 4).expect("finite"), 1e-10), 3);
+        let xs = [1.0, -2.0, 0.5, 3.0];
+        let rhs: Vec<f64> = (0..4)
+            .map(|i| (0..4).map(|j| b[j * 4 + i] * xs[j]).sum())
+            .collect();
+        let x = min_norm_solve(&b, 4, &rhs, 4, 1e-12).expect("finite");
+        assert!(
+            (x[0] - x[3]).abs() < 1e-12 && (x[0] - 2.0).abs() < 1e-12,
+            "{x:?}"
+        );
+        assert!(
+            (x[1] + 2.0).abs() < 1e-12 && (x[2] - 0.5).abs() < 1e-12,
+            "{x:?}"
+        );
+        let mut bad = b.clone();
+        bad[5] = f64::NAN;
+        assert!(singular_values(&bad, 4).is_none());
+        assert!(min_norm_solve(&bad, 4, &rhs, 4, 1e-12).is_none());
+    }
+
     /// Deterministic xorshift64* PRNG in [0, 1).
     struct Rng(u64);
     impl Rng {
@@ -792,13 +894,9 @@ mod tests {
                 let phi = |a: [f64; 2], b: [f64; 2]| {
                     (1.0 + eps_phys * ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))).sqrt()
                 };
-                let mut am = vec![0.0; 16];
-                for i in 0..4 {
-                    for j in 0..4 {
-                        am[i * 4 + j] = phi(nodes[i], nodes[j]);
-                    }
-                }
-                let al = dense::lu_solve(am, f.clone(), 4).expect("regular");
+                let am = nalgebra::Matrix4::from_fn(|i, j| phi(nodes[i], nodes[j]));
+                let fv = nalgebra::Vector4::from_column_slice(&f);
+                let al = am.lu().solve(&fv).expect("regular");
                 let direct: f64 = (0..4).map(|k| al[k] * phi(x, nodes[k])).sum();
                 let diff = (direct - ser.value(eps_loc)).abs();
                 let bound = 1e-9 + 50.0 * (eps_loc / ser.radius_estimate().min(1.0)).powi(4);

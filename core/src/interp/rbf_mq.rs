@@ -13,7 +13,7 @@
 //! The series converges for `|eps| < 1/8` (branch point of `sqrt(1 + 8 eps)`) and the
 //! truncation after eps^2 is accurate for `|eps| <~ 1e-2` (see [`crate::interp::shape`]).
 //!
-//! Depends on nothing outside this file except the private dense solver (reference solve).
+//! Depends on nothing outside this file except nalgebra's LU (the reference solve).
 
 /// Mode variables of the 4 node values: `S = f1+f2+f3+f4`, `D = f1-f2+f3-f4`, `U = f1-f3`,
 /// `V = f2-f4` (report section 0).
@@ -150,13 +150,16 @@ pub fn exact_mq(f: [f64; 4], xi: f64, eta: f64, eps: f64) -> Option<f64> {
     if eps == 0.0 {
         return None;
     }
-    let mut a = vec![0.0; 16];
+    let mut a = [[0.0; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
-            a[i * 4 + j] = phi(NODES[i], NODES[j])?;
+            a[i][j] = phi(NODES[i], NODES[j])?;
         }
     }
-    let alpha = super::dense::lu_solve(a, f.to_vec(), 4)?;
+    // nalgebra's LU with partial pivoting; `None` for a zero pivot
+    let alpha = nalgebra::Matrix4::from_fn(|i, j| a[i][j])
+        .lu()
+        .solve(&nalgebra::Vector4::from(f))?;
     let mut s = 0.0;
     for (k, al) in alpha.iter().enumerate() {
         s += al * phi([xi, eta], NODES[k])?;
@@ -166,7 +169,7 @@ pub fn exact_mq(f: [f64; 4], xi: f64, eta: f64, eps: f64) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::dense::dd::{self, Dd};
+    use super::super::double_double::{self as dd, Dd};
     use super::*;
 
     const NODES: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];

@@ -624,24 +624,4 @@ mod tests {
         assert_eq!(StudyFunction::parse("f3"), Some(StudyFunction::F3));
         assert_eq!(StudyFunction::parse("g"), None);
     }
-
-    #[test]
-    #[ignore = "prints the study tables; run with --ignored --nocapture"]
-    fn print_tables() {
-        for func in [StudyFunction::F, StudyFunction::F1, StudyFunction::F3] {
-            for off in [0.0, -0.98] {
-                for r in interp_study(func, &NS, off) {
-                    eprintln!(
-                        "{} {off} {:>3} {:<13} {:.3e} {:>5} {:.3}",
-                        func.name(),
-                        r.n,
-                        r.scheme,
-                        r.l2,
-                        r.order.map_or("-".into(), |o| format!("{o:.2}")),
-                        r.fallback_fraction
-                    );
-                }
-            }
-        }
-    }
 }

@@ -396,40 +396,4 @@ mod tests {
             total.1, total.0
         );
     }
-
-    /// Cost of one P2G against the kernel scheme; `-- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing; prints a line"]
-    fn p2g_cost() {
-        use std::time::Instant;
-        let g = grid("box", 64, 64, 1.0, 1.0);
-        let p = lattice(&g, 2, 0.5, 1, |x, y| [(3.0 * y).sin(), x * y]);
-        let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
-        let mut ws = crate::transfer::p2g_kernel::P2gWorkspace::default();
-        let med = |f: &mut dyn FnMut()| {
-            let mut t: Vec<f64> = (0..11)
-                .map(|_| {
-                    let t0 = Instant::now();
-                    f();
-                    t0.elapsed().as_secs_f64()
-                })
-                .collect();
-            t.sort_by(f64::total_cmp);
-            t[5]
-        };
-        let tk = med(&mut || {
-            crate::transfer::p2g_kernel::p2g(&g, &p, &mut u, &mut v, &mut ws, false);
-        });
-        let mut info = (0, 0, 0);
-        let tr = med(&mut || info = p2g(&g, &p, &mut u, &mut v));
-        eprintln!(
-            "{} particles, 64^2 box: kernel {:.2} ms, rbf_mq {:.2} ms ({:.1}x), fallbacks {}/{}",
-            p.len(),
-            tk * 1e3,
-            tr * 1e3,
-            tr / tk,
-            info.2,
-            info.1
-        );
-    }
 }
