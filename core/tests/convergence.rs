@@ -3,37 +3,85 @@
 //!
 //! Exact: `u = U0 F(t) sin(2 pi x) cos(2 pi y)`, `F = exp(-8 pi^2 nu t)`, kinetic energy
 //! `(U0^2 / 4) exp(-16 pi^2 nu t)` (refdata/analytic.md section 4, k = 2 pi). The velocity
-//! error is `max |u - u_exact|` at cell centres at t = 1 over `U0 F(1)`; the observed order is
-//! `log2(e_h / e_{h/2})`. Each measured number is pinned within a band that a 2x regression
-//! leaves (errors +-10 %, orders +-0.1), and the accuracy bars are asserted beside them.
+//! error is `max |u - u_exact|` at cell centres at t = 1 over `U0 F(1)`; the decay-rate error
+//! is that of the least-squares slope of `ln E` over every step; the observed order is
+//! `log2(e_h / e_{h/2})`. Each measured number is pinned (errors within 10 %, orders within
+//! 0.1), so a 2x regression of any one fails; the accuracy bars are asserted beside them.
 
 mod support;
 
 use support::{TaylorGreen, assert_pinned, observed_order, periodic_taylor_green};
 
-fn sequence(ns: &[usize], plain_flip: bool) -> Vec<TaylorGreen> {
-    ns.iter()
-        .map(|&n| {
-            let r = periodic_taylor_green(n, plain_flip);
-            println!(
-                "periodic TG {n}^2 (plain flip: {plain_flip}): decay-rate error {:+.5}, velocity error {:.5e}",
-                r.rate_err, r.velocity_err
-            );
-            r
-        })
-        .collect()
+/// Relative band of a pinned error.
+const PIN: f64 = 0.10;
+/// Absolute band of a pinned observed order.
+const ORDER_BAND: f64 = 0.1;
+
+/// Runs the sequence `ns` and pins the velocity and decay-rate errors at `velocity` / `rate`
+/// and the observed velocity-error orders between neighbours at `orders`.
+fn pin_sequence(
+    label: &str,
+    ns: &[usize],
+    plain_flip: bool,
+    velocity: &[f64],
+    rate: &[f64],
+    orders: &[f64],
+) -> Vec<TaylorGreen> {
+    let r: Vec<TaylorGreen> = ns
+        .iter()
+        .map(|&n| periodic_taylor_green(n, plain_flip))
+        .collect();
+    for (k, (n, t)) in ns.iter().zip(&r).enumerate() {
+        assert_pinned(&format!("{label} {n}^2 velocity error"), t.velocity_err, velocity[k], PIN);
+        assert_pinned(&format!("{label} {n}^2 decay-rate error"), t.rate_err, rate[k], PIN);
+    }
+    for (k, w) in r.windows(2).enumerate() {
+        let p = observed_order(w[0].velocity_err, w[1].velocity_err);
+        println!("{label} {}^2 -> {}^2: observed order {p:.3}", ns[k], ns[k + 1]);
+        assert!(
+            (p - orders[k]).abs() <= ORDER_BAND,
+            "{label} {}^2 -> {}^2: observed order {p}, pinned {} +- {ORDER_BAND}",
+            ns[k],
+            ns[k + 1],
+            orders[k]
+        );
+    }
+    r
 }
 
 #[test]
-fn taylor_green_default_solver_measure() {
-    let ns = [16, 32, 64, 128];
-    let r = sequence(&ns, false);
-    for w in r.windows(2) {
-        println!("order {:.4}", observed_order(w[0].velocity_err, w[1].velocity_err));
-    }
-    let p = sequence(&[16, 32, 64], true);
-    for w in p.windows(2) {
-        println!("order rate {:.4} vel {:.4}", observed_order(w[0].rate_err, w[1].rate_err), observed_order(w[0].velocity_err, w[1].velocity_err));
-    }
-    let _ = assert_pinned;
+fn taylor_green_default_solver_converges_at_first_order() {
+    // The defaults (apic, flip 0, midpoint split; the particles start with the exact velocity
+    // gradient as their affine part): no projection dissipation and no PIC smoothing. What is
+    // left is the time discretisation at fixed CFL (dt ~ h): the backward-Euler viscous step
+    // under-damps by about dt nu k^2 / 2, first order in h once h is small (16^2 and 32^2 sit
+    // on the pre-asymptotic plateau).
+    let r = pin_sequence(
+        "defaults",
+        &[16, 32, 64, 128],
+        false,
+        &[8.4e-3, 8.3e-3, 4.3e-3, 2.1e-3],
+        &[4.2e-3, -1.0e-2, -5.7e-3, f64::NAN],
+        &[0.0, 0.95, 1.03],
+    );
+    assert!(r.iter().all(|t| t.velocity_err < 0.01), "{r:?}");
+    assert!(r.iter().all(|t| t.rate_err.abs() < 0.015), "{r:?}");
+}
+
+#[test]
+fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
+    // The plain FLIP 0.95 transfer with the `end` split decays too fast: the excess is an
+    // effective viscosity first order in h (the PIC share of the blend, (1 - flip) h^2 / dt ~ h
+    // at fixed CFL).
+    let r = pin_sequence(
+        "plain flip",
+        &[16, 32, 64],
+        true,
+        &[0.18, 0.10, 0.053],
+        &[0.217, 0.124, 0.069],
+        &[0.85, 0.92],
+    );
+    // dissipative, never energy-producing
+    assert!(r.iter().all(|t| t.rate_err > 0.0), "{r:?}");
+    assert!(r[2].rate_err < 0.08 && r[2].velocity_err < 0.06, "{r:?}");
 }
