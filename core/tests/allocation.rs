@@ -3,7 +3,7 @@
 //! (thread-local flag and count); the steps run on a rayon pool of one thread, so every
 //! allocation of a step lands on the counting thread.
 
-use mlemp_core::scene::{Boundary, G2pScheme, TransferScheme};
+use mlemp_core::scene::{G2pScheme, TransferScheme};
 use mlemp_core::{Scene, Simulation};
 
 mod support;

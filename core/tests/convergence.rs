@@ -32,12 +32,26 @@ fn pin_sequence(
         .map(|&n| periodic_taylor_green(n, plain_flip))
         .collect();
     for (k, (n, t)) in ns.iter().zip(&r).enumerate() {
-        assert_pinned(&format!("{label} {n}^2 velocity error"), t.velocity_err, velocity[k], PIN);
-        assert_pinned(&format!("{label} {n}^2 decay-rate error"), t.rate_err, rate[k], PIN);
+        assert_pinned(
+            &format!("{label} {n}^2 velocity error"),
+            t.velocity_err,
+            velocity[k],
+            PIN,
+        );
+        assert_pinned(
+            &format!("{label} {n}^2 decay-rate error"),
+            t.rate_err,
+            rate[k],
+            PIN,
+        );
     }
     for (k, w) in r.windows(2).enumerate() {
         let p = observed_order(w[0].velocity_err, w[1].velocity_err);
-        println!("{label} {}^2 -> {}^2: observed order {p:.3}", ns[k], ns[k + 1]);
+        println!(
+            "{label} {}^2 -> {}^2: observed order {p:.3}",
+            ns[k],
+            ns[k + 1]
+        );
         assert!(
             (p - orders[k]).abs() <= ORDER_BAND,
             "{label} {}^2 -> {}^2: observed order {p}, pinned {} +- {ORDER_BAND}",
@@ -51,6 +65,8 @@ fn pin_sequence(
 
 #[test]
 fn taylor_green_default_solver_converges_at_first_order() {
+    // Measured (dev profile, deterministic): velocity error 8.43e-3 / 8.26e-3 / 4.29e-3 /
+    // 2.07e-3 at 16^2..128^2, observed order 0.03 / 0.95 / 1.05.
     // The defaults (apic, flip 0, midpoint split; the particles start with the exact velocity
     // gradient as their affine part): no projection dissipation and no PIC smoothing. What is
     // left is the time discretisation at fixed CFL (dt ~ h): the backward-Euler viscous step
@@ -60,9 +76,9 @@ fn taylor_green_default_solver_converges_at_first_order() {
         "defaults",
         &[16, 32, 64, 128],
         false,
-        &[8.4e-3, 8.3e-3, 4.3e-3, 2.1e-3],
-        &[4.2e-3, -1.0e-2, -5.7e-3, f64::NAN],
-        &[0.0, 0.95, 1.03],
+        &[8.43e-3, 8.26e-3, 4.29e-3, 2.07e-3],
+        &[4.21e-3, -9.95e-3, -5.71e-3, -2.73e-3],
+        &[0.03, 0.95, 1.05],
     );
     assert!(r.iter().all(|t| t.velocity_err < 0.01), "{r:?}");
     assert!(r.iter().all(|t| t.rate_err.abs() < 0.015), "{r:?}");
@@ -70,6 +86,8 @@ fn taylor_green_default_solver_converges_at_first_order() {
 
 #[test]
 fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
+    // Measured: velocity error 0.182 / 0.100 / 0.0533, decay-rate error +21.7 % / +12.4 % /
+    // +6.9 % at 16^2 / 32^2 / 64^2, observed order 0.86 / 0.91.
     // The plain FLIP 0.95 transfer with the `end` split decays too fast: the excess is an
     // effective viscosity first order in h (the PIC share of the blend, (1 - flip) h^2 / dt ~ h
     // at fixed CFL).
@@ -77,9 +95,9 @@ fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
         "plain flip",
         &[16, 32, 64],
         true,
-        &[0.18, 0.10, 0.053],
-        &[0.217, 0.124, 0.069],
-        &[0.85, 0.92],
+        &[0.182, 0.100, 0.0533],
+        &[0.217, 0.124, 0.0686],
+        &[0.86, 0.91],
     );
     // dissipative, never energy-producing
     assert!(r.iter().all(|t| t.rate_err > 0.0), "{r:?}");

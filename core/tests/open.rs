@@ -37,7 +37,10 @@ fn profile_errors(name: &str, m: &BTreeMap<String, f64>) -> [f64; 3] {
 /// `measured` (middle third, first tenth, last tenth).
 fn check_profile(name: &str, m: &BTreeMap<String, f64>, bar: f64, measured: [f64; 3]) {
     let e = profile_errors(name, m);
-    for (k, part) in ["middle third", "first tenth", "last tenth"].iter().enumerate() {
+    for (k, part) in ["middle third", "first tenth", "last tenth"]
+        .iter()
+        .enumerate()
+    {
         assert_pinned(&format!("{name} {part}"), e[k], measured[k], PIN);
         assert!(e[k] <= bar, "{name} {part}: {} > {bar}", e[k]);
     }
@@ -45,15 +48,21 @@ fn check_profile(name: &str, m: &BTreeMap<String, f64>, bar: f64, measured: [f64
 
 #[test]
 fn open_couette_keeps_the_linear_profile() {
-    // issue 4: within 0.5% of U over the middle third; inlet and outlet reported (and bounded)
+    // issue 4: within 0.5% of U over the middle third; inlet and outlet bounded too.
+    // Measured: 3.9e-6 / 4.0e-5 / 8.1e-5 (middle third / first tenth / last tenth)
     let (m, _) = run(&case("couette-open-re100", &[]));
-    check_profile("couette-open-re100", &m, 0.005, [f64::NAN; 3]);
+    check_profile("couette-open-re100", &m, 0.005, [3.93e-6, 4.04e-5, 8.14e-5]);
 }
 
 #[test]
 fn open_poiseuille_keeps_the_parabola() {
     let (m, _) = run(&case("poiseuille-open-re12_5", &[]));
-    check_profile("poiseuille-open-re12_5", &m, 0.005, [f64::NAN; 3]);
+    check_profile(
+        "poiseuille-open-re12_5",
+        &m,
+        0.005,
+        [1.55e-3, 1.42e-3, 1.55e-3],
+    );
 }
 
 #[test]
@@ -63,8 +72,8 @@ fn open_couette_and_poiseuille_at_high_re_keep_their_profiles() {
     // 0.14%, inlet 0.01% / 0.12%, outlet 0.44% / 0.14% (the plain FLIP 0.95 scheme: 2.2% / 5.2%
     // in the middle third at t = 1500)
     for (name, measured) in [
-        ("couette-open-re1000", [f64::NAN; 3]),
-        ("poiseuille-open-re1250", [f64::NAN; 3]),
+        ("couette-open-re1000", [8.47e-4, 9.90e-5, 4.41e-3]),
+        ("poiseuille-open-re1250", [1.39e-3, 1.17e-3, 1.40e-3]),
     ] {
         let (m, _) = run(&case(name, &[]));
         check_profile(name, &m, 0.005, measured);
@@ -81,8 +90,13 @@ fn channel_re100_outlet_is_parabolic_at_the_case_resolution() {
     println!("channel Re 100 200x20: outlet centre / U_mean = {c:.4}, profile error {e:.4}");
     assert!((c - 1.5).abs() / 1.5 <= 0.01, "outlet centre {c}");
     assert!(e <= 0.01, "outlet profile error {e}");
-    assert_pinned("outlet centre deficit 1 - c / 1.5", 1.0 - c / 1.5, f64::NAN, PIN);
-    assert_pinned("outlet profile error", e, f64::NAN, PIN);
+    assert_pinned(
+        "outlet centre deficit 1 - c / 1.5",
+        1.0 - c / 1.5,
+        4.43e-3,
+        PIN,
+    );
+    assert_pinned("outlet profile error", e, 1.93e-3, PIN);
 }
 
 #[test]
@@ -130,7 +144,7 @@ fn step_re100_reattaches_near_the_2d_references() {
     let r = m["reattachment_ref_x_over_s"];
     println!("step Re 100, 352x33: x1/S = {x1:.3} (2-D reference {r})");
     assert!((x1 - r).abs() / r <= 0.05, "x1/S = {x1} vs {r}");
-    assert_pinned("step Re 100 (x1 - ref) / ref", (x1 - r) / r, f64::NAN, PIN);
+    assert_pinned("step Re 100 (x1 - ref) / ref", (x1 - r) / r, -2.18e-2, PIN);
 }
 
 #[test]

@@ -11,11 +11,8 @@
 
 mod support;
 
-use mlemp_core::scene::{
-    Boundary, EpsSpec, G2pScheme, PressureSplit, TransferScheme, ViscousScheme, Vortex,
-};
+use mlemp_core::scene::{EpsSpec, G2pScheme, PressureSplit, TransferScheme, ViscousScheme, Vortex};
 use mlemp_core::{Diagnostics, Monitor, Reason, Scene, Simulation, Status};
-use std::f64::consts::PI;
 use support::cavity;
 
 /// Check the run contract of a finished run: success means finite output fields, failure means
@@ -450,7 +447,6 @@ fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
     assert!(grid.iter().all(|&e| e <= grid[0] * (1.0 + 1e-12)));
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // eps -> 0 end to end
 
@@ -760,4 +756,3 @@ fn long_run_stays_bounded() {
         track.max_div_particle
     );
 }
-

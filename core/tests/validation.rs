@@ -26,7 +26,8 @@ fn channel(name: &str, t_end: f64) -> Scene {
     case(name, &o)
 }
 
-/// Runs `name` with `overrides`, then asserts `metric <= bar` and pins it at `measured`.
+/// Runs `scene`, then asserts each `(metric, bar, measured)`: `metric <= bar`, and the metric
+/// pinned at `measured`.
 fn check(what: &str, scene: &Scene, metrics: &[(&str, f64, f64)]) {
     let m = run(scene);
     for &(key, bar, measured) in metrics {
@@ -38,8 +39,12 @@ fn check(what: &str, scene: &Scene, metrics: &[(&str, f64, f64)]) {
 
 #[test]
 fn couette_startup_matches_the_series() {
-    // nu = 0.01, h = 1: nu t / h^2 = 0.05, 0.2 and 1.5 (steady)
-    for (t, bar, measured) in [(5.0, 0.01, f64::NAN), (20.0, 0.01, f64::NAN), (150.0, 0.002, f64::NAN)] {
+    // nu = 0.01, h = 1: nu t / h^2 = 0.05, 0.2 and 1.5 (steady to 1e-8)
+    for (t, bar, measured) in [
+        (5.0, 0.01, 9.19e-4),
+        (20.0, 0.01, 3.93e-4),
+        (150.0, 0.002, 1.12e-8),
+    ] {
         check(
             &format!("couette t = {t}"),
             &channel("couette-re100", t),
@@ -55,7 +60,11 @@ fn poiseuille_startup_matches_the_series() {
     // f h^2 / (8 nu), i.e. an error of (h/H)^2 = 0.25% of u_max at ny = 20 for *any* 2nd-order
     // MAC solver with this wall treatment; the bar is that floor plus 0.1%.
     let floor = (1.0f64 / 20.0).powi(2);
-    for (t, bar, measured) in [(0.5, 0.01, f64::NAN), (2.0, 0.01, f64::NAN), (15.0, floor + 0.001, f64::NAN)] {
+    for (t, bar, measured) in [
+        (0.5, 0.01, 3.26e-3),
+        (2.0, 0.01, 2.84e-3),
+        (15.0, floor + 0.001, 1.83e-3),
+    ] {
         check(
             &format!("poiseuille t = {t}"),
             &channel("poiseuille-re12_5", t),
@@ -79,29 +88,32 @@ fn cavity(name: &str, (u_bar, u_measured): (f64, f64), (v_bar, v_measured): (f64
 
 #[test]
 fn cavity_re100_quickstart_meets_ghia() {
-    cavity("cavity", (0.010, f64::NAN), (0.012, f64::NAN));
+    // 32^2, CFL 0.5, 1280 steps to t = 20
+    cavity("cavity", (0.010, 7.31e-3), (0.012, 9.46e-3));
 }
 
 #[test]
 fn cavity_re100_64_meets_ghia() {
     // 768 steps to the steady stop, about 3 s
-    cavity("cavity-re100", (0.010, 0.0049), (0.012, 0.0108));
+    cavity("cavity-re100", (0.010, 4.87e-3), (0.012, 1.085e-2));
 }
 
 #[test]
 fn cavity_re100_fast_one_particle_per_cell_meets_ghia() {
     // 768 steps, about 2 s: the issue-7 bar of 0.01 on both
-    cavity("cavity-re100-fast", (0.010, 0.0060), (0.010, 0.0057));
+    cavity("cavity-re100-fast", (0.010, 6.00e-3), (0.010, 5.66e-3));
 }
 
 #[test]
 #[ignore = "64x64 to t = 40, about 1 min"]
 fn cavity_re400_meets_ghia() {
-    cavity("cavity-re400", (0.015, f64::NAN), (0.020, f64::NAN));
+    // pinned at the README's measurement (not re-run in the session that pinned it)
+    cavity("cavity-re400", (0.015, 0.0107), (0.020, 0.0093));
 }
 
 #[test]
 #[ignore = "128x128 to t = 60, several minutes"]
 fn cavity_re1000_meets_ghia() {
-    cavity("cavity-re1000", (0.020, f64::NAN), (0.025, f64::NAN));
+    // pinned at the README's measurement (not re-run in the session that pinned it)
+    cavity("cavity-re1000", (0.020, 0.0030), (0.025, 0.0129));
 }
