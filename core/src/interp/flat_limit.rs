@@ -9,7 +9,7 @@
 //! `alpha_{-s}..alpha_K`. The pole order `s` is found by rank increments:
 //! `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` (SVD rank, relative tolerance 1e-10).
 //! The minimum-norm solution is the truncated-SVD pseudo-inverse `y = V_r S_r^-1 U_r^T b` at
-//! the known rank `r = rank(T_{s+1}) + (L - s - 1) N` (nalgebra's dense SVD throughout). Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
+//! the known rank `r = rank(T_{s+1}) + (L - s - 1) N` (faer's dense SVD throughout). Then `P_m(x) = sum_{j=0}^{m+s} c_j sum_i rho_i(x)^{2j} alpha_{m-j,i}`.
 //!
 //! **Units.** eps and the returned `P_m` are in *local* units: `L^2 = max_ij r_ij^2 / 8`, so a
 //! square stencil of half-width a has `L = a` and the result matches
@@ -27,9 +27,9 @@
 //! here returns a non-finite value in `Ok`.
 //!
 //! The optimum-eps ring for scattered particles (report 6.4 step 5) is not implemented here;
-//! callers pass eps (0 = flat limit). Depends only on nalgebra's dense SVD.
+//! callers pass eps (0 = flat limit). Depends only on faer's dense SVD.
 
-use nalgebra::{DMatrix, Dyn, SVD};
+use faer::MatRef;
 
 /// Parameters of the expansion. See the module docs for the rules.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -203,26 +203,17 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
     t
 }
 
-/// SVD (singular values nonincreasing; `U`, `V^T` when `vectors`) of the column-major
-/// `dim x dim` matrix `t`.
+/// Singular values (nonincreasing) of the column-major `dim x dim` matrix `t` (faer's SVD).
 ///
 /// # Errors
-/// `None` for non-finite entries or when nalgebra's SVD does not converge in `200 dim`
-/// iterations.
-fn svd(t: &[f64], dim: usize, vectors: bool) -> Option<SVD<f64, Dyn, Dyn>> {
+/// `None` for non-finite entries or when the SVD does not converge.
+fn singular_values(t: &[f64], dim: usize) -> Option<Vec<f64>> {
     if t.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let m = DMatrix::from_column_slice(dim, dim, t);
-    SVD::try_new(m, vectors, vectors, f64::EPSILON, 200 * dim.max(1))
-}
-
-/// Singular values (nonincreasing) of the column-major `dim x dim` matrix `t`.
-///
-/// # Errors
-/// `None` as for [`svd`].
-fn singular_values(t: &[f64], dim: usize) -> Option<Vec<f64>> {
-    Some(svd(t, dim, false)?.singular_values.as_slice().to_vec())
+    MatRef::from_column_major_slice(t, dim, dim)
+        .singular_values()
+        .ok()
 }
 
 /// Numerical rank: singular values above `rel_tol * max`.
@@ -236,7 +227,7 @@ fn rank(sv: &[f64], rel_tol: f64) -> usize {
 /// #{s_k > rcond s_0})`.
 ///
 /// # Errors
-/// `None` as for [`svd`].
+/// `None` for non-finite entries or when faer's SVD does not converge.
 fn min_norm_solve(
     t: &[f64],
     dim: usize,
@@ -244,22 +235,21 @@ fn min_norm_solve(
     max_rank: usize,
     rcond: f64,
 ) -> Option<Vec<f64>> {
-    let svd = svd(t, dim, true)?;
-    let (u, v_t, s) = (svd.u.as_ref()?, svd.v_t.as_ref()?, &svd.singular_values);
+    if t.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let svd = MatRef::from_column_major_slice(t, dim, dim)
+        .thin_svd()
+        .ok()?;
+    let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
     let s0 = s[0];
     let r = (0..max_rank.min(dim))
         .take_while(|&k| s[k] > rcond * s0 && s[k].is_finite())
         .count();
     let mut y = vec![0.0; dim];
     for k in 0..r {
-        let c = u
-            .column(k)
-            .iter()
-            .zip(b)
-            .map(|(ui, bi)| ui * bi)
-            .sum::<f64>()
-            / s[k];
-        for (yi, vi) in y.iter_mut().zip(v_t.row(k).iter()) {
+        let c = u.col(k).iter().zip(b).map(|(ui, bi)| ui * bi).sum::<f64>() / s[k];
+        for (yi, vi) in y.iter_mut().zip(v.col(k).iter()) {
             *yi += c * vi;
         }
     }
@@ -685,7 +675,7 @@ mod tests {
 
     const SQUARE: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
 
-    /// nalgebra's SVD behind the rank rule and the minimum-norm solve: the singular values keep
+    /// faer's SVD behind the rank rule and the minimum-norm solve: the singular values keep
     /// the Frobenius norm, and a rank-deficient consistent system (a duplicated column) gets
     /// its minimum-norm solution (the duplicated columns share the weight equally).
     #[test]

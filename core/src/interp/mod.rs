@@ -17,8 +17,8 @@
 //! Reference: `rbf_math_report.md` (sections cited per item) and the seed talk.
 //!
 //! Must not depend on anything outside `interp` (no grid, particles, scene or I/O types) and on
-//! no external crate but nalgebra's dense solvers (SVD for the flat-limit expansion, LU for the
-//! direct MQ reference): callers map grid indices to stencil values and local coordinates.
+//! no external crate but the dense solvers of faer (SVD for the flat-limit expansion) and
+//! nalgebra (fixed-size 4x4 LU for the direct MQ reference): callers map grid indices to stencil values and local coordinates.
 //!
 //! Grid glue (the kernel scheme, grid bilinear sampling and the transfer-scheme registry
 //! adapters, e.g. `kernel.rs` / `bilinear.rs`) belongs next to these files and is written by
