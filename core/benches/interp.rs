@@ -1,8 +1,8 @@
 //! `cargo bench -p mlemp-core --bench interp`: cost of the interpolation stencil builds.
 //!
-//! The dense-linear-algebra paths (the general flat-limit Laurent expansion: pivoted QR / SVD
-//! rank detection and a minimum-norm solve; the direct 4-node MQ solve: LU) are timed on
-//! 4-, 9- and 16-node stencils; the closed forms the solver calls every step (4-node flat
+//! The dense-linear-algebra paths (the general flat-limit Laurent expansion: SVD rank
+//! detection and a minimum-norm solve, faer; the direct 4-node MQ solve: 4x4 LU, nalgebra)
+//! are timed on 4-, 9- and 16-node stencils; the closed forms the solver calls every step (4-node flat
 //! limit, divergence-free cell, shape prediction) are timed beside them as controls.
 //! Each line is the median over repeated batches of the per-call time in microseconds (timings
 //! on a shared machine are noisy); a checksum of the results keeps the work from being
@@ -59,7 +59,7 @@ fn line(name: &str, (us, sum): (f64, f64)) {
 fn main() {
     let params = FlatLimitParams::default();
     println!("interpolation stencil builds (median of 15 batches)");
-    println!("-- dense linear algebra (Laurent expansion: SVD rank + min-norm solve; LU) --");
+    println!("-- dense linear algebra (Laurent expansion: SVD rank + min-norm solve; 4x4 LU) --");
     for (m, jitter, reps) in [(2, 0.3, 400), (3, 0.3, 100), (4, 0.0, 20)] {
         let (pts, vals) = lattice(m, 0.125, jitter);
         let name = format!("flat_limit::interpolate, {} nodes", m * m);
