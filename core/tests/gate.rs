@@ -321,6 +321,11 @@ fn the_scene_schema_has_every_section_and_accepts_a_shipped_case() {
         .collect();
     expected.sort_unstable();
     assert_eq!(sections, expected);
+    // defaults (from the serde(default) containers) and the doc comments (units) are carried
+    assert_eq!(schemas["GridSpec"]["properties"]["nx"]["default"], 64);
+    assert_eq!(schemas["Fluid"]["properties"]["viscosity"]["default"], 0.01);
+    let doc_nu = schemas["Fluid"]["properties"]["viscosity"]["description"].as_str();
+    assert!(doc_nu.is_some_and(|d| d.contains("M/T")), "{doc_nu:?}");
     // the root is the scene, its references resolve in the components
     let root = serde_json::json!({
         "$ref": "#/components/schemas/Scene",
@@ -330,7 +335,10 @@ fn the_scene_schema_has_every_section_and_accepts_a_shipped_case() {
     let case = format!("{}/../cases/cavity.json", env!("CARGO_MANIFEST_DIR"));
     let case: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(case).unwrap()).unwrap();
-    let errors: Vec<String> = validator.iter_errors(&case).map(|e| e.to_string()).collect();
+    let errors: Vec<String> = validator
+        .iter_errors(&case)
+        .map(|e| e.to_string())
+        .collect();
     assert!(errors.is_empty(), "{errors:#?}");
     let defaults = serde_json::to_value(Scene::default()).unwrap();
     assert!(validator.is_valid(&defaults));

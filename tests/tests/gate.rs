@@ -116,8 +116,7 @@ async fn validate_run_and_post_report_the_same_pointers() {
         let (code, got) = client(&["validate"], text);
         assert_eq!((code, &got), (Some(2), &want), "mlemp-client validate");
         let (code, got) = client(&["run", "--quiet", "--out", "run-dir"], text);
-        assert_ne!(code, Some(0), "mlemp-client run");
-        assert_eq!(got, want, "mlemp-client run");
+        assert_eq!((code, &got), (Some(2), &want), "mlemp-client run");
         assert_eq!(server_pointers(&srv, text).await, want, "POST /v1/jobs");
     }
 }

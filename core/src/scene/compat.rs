@@ -282,6 +282,24 @@ pub const RULES: &[Rule] = &[
     },
 ];
 
+/// A rule table as a Markdown table (id, pointer, requirement, a scene that breaks it): the
+/// form the docs show.
+pub fn markdown(rules: &[Rule]) -> String {
+    let mut out =
+        String::from("| rule | pointer | requires | refused example |\n|---|---|---|---|\n");
+    for r in rules {
+        let example: String = r.example.split_whitespace().collect::<Vec<_>>().join(" ");
+        out.push_str(&format!(
+            "| `{}` | `{}` | {} | `{}` |\n",
+            r.id,
+            r.pointer,
+            r.message.replace('|', "\\|"),
+            example.replace('|', "\\|")
+        ));
+    }
+    out
+}
+
 /// The errors of every compatibility rule `scene` breaks.
 pub fn check(scene: &Scene) -> Vec<super::SceneError> {
     RULES.iter().filter_map(|r| r.check(scene)).collect()
@@ -303,6 +321,16 @@ mod tests {
         assert_eq!(fluid_regions(&s), 1);
         s.solids.clear();
         assert_eq!(fluid_regions(&s), 1);
+    }
+
+    #[test]
+    fn the_markdown_table_has_a_row_per_rule() {
+        let t = markdown(RULES);
+        assert_eq!(t.lines().count(), 2 + RULES.len());
+        assert!(
+            t.contains("| `mps_closed_box` | `/schemes/viscous` |"),
+            "{t}"
+        );
     }
 
     #[test]

@@ -36,6 +36,7 @@ mod time;
 mod validate;
 
 pub use boundary::{Boundaries, Boundary, InflowProfile, Side};
+pub use compat::Rule;
 pub use discretisation::{GridSpec, ParticleSpec};
 pub use domain::{Domain, Solid};
 pub use error::SceneError;
