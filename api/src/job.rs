@@ -197,3 +197,21 @@ pub enum Event {
         job: Job,
     },
 }
+
+/// A page of jobs (`GET /v1/jobs`), newest first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct JobPage {
+    /// The jobs of this page.
+    pub jobs: Vec<Job>,
+    /// URL of the next page, if any.
+    pub next: Option<String>,
+}
+
+/// The run directory of a finished job (`GET /v1/jobs/{id}/files`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct FileList {
+    /// File names, each at `{links.files}/{name}`.
+    pub files: Vec<String>,
+}

@@ -9,6 +9,9 @@
 pub mod job;
 pub mod problem;
 
-pub use job::{Event, Job, JobLinks, JobReason, JobStatus, ProgressView, RestartFrom, RestartView};
+pub use job::{
+    Event, FileList, Job, JobLinks, JobPage, JobReason, JobStatus, ProgressView, RestartFrom,
+    RestartView,
+};
 pub use mlemp_core::{Diagnostics, Reason, RunResult, Scene, SceneError, Status, StopCause};
 pub use problem::{FieldError, Problem};

@@ -1,10 +1,7 @@
 //! `--help` epilogues: examples for every subcommand, and the exit-code table of the
-//! server-facing commands appended where it applies. Also `mlemp-client completions SHELL`.
+//! server-facing commands appended where it applies.
 
 use crate::http::EXIT_CODES_HELP;
-use clap::{Args, CommandFactory};
-use clap_complete::Shell;
-use std::process::ExitCode;
 
 /// An epilogue: the examples, then the server commands' exit-code table.
 pub fn with_exit_codes(examples: &str) -> String {
@@ -49,7 +46,16 @@ pub const LIST: &str = "Examples:
 
 pub const CANCEL: &str = "Examples:
   mlemp-client cancel 01J9Z3K8Q2
-  MLEMP_TOKEN=secret mlemp-client cancel 01J9Z3K8Q2 --server http://host:8080";
+  MLEMP_TOKEN=secret mlemp-client cancel 01J9Z3K8Q2 --server http://host:8080
+
+Sends POST /v1/jobs/{id}/cancel (DELETE /v1/jobs/{id} on servers that predate it).";
+
+pub const DELETE: &str = "Examples:
+  mlemp-client delete 01J9Z3K8Q2
+  mlemp-client cancel 01J9Z3K8Q2 && mlemp-client delete 01J9Z3K8Q2
+
+Removes a finished job and its stored files from the server (DELETE /v1/jobs/{id}); a queued or
+running job is refused (409): cancel it first.";
 
 pub const FIELDS: &str = "Examples:
   mlemp-client fields 01J9Z3K8Q2 > fields.json
@@ -89,32 +95,20 @@ pub const COMPLETIONS: &str = "Examples:
   mlemp-client completions fish > ~/.config/fish/completions/mlemp-client.fish
   mlemp-client completions powershell >> $PROFILE";
 
-#[derive(Args)]
-pub struct CompletionsArgs {
-    /// Shell to generate the completion script for.
-    #[arg(value_enum)]
-    pub shell: Shell,
-}
+pub const SUBMIT: &str = "Examples:
+  mlemp-client submit cases/cavity-re100.json
+  mlemp-client submit cases/cavity-re100.json --set grid.nx=32 --set grid.ny=32 --wait --out runs/c32
+  MLEMP_SERVER=http://host:8080 MLEMP_TOKEN=secret mlemp-client submit cases/couette-re100.json --wait
 
-/// The completion script of `cmd` for `shell`, as text.
-pub fn completion_script(shell: Shell, cmd: &mut clap::Command) -> Vec<u8> {
-    let mut out = Vec::new();
-    let name = cmd.get_name().to_string();
-    clap_complete::generate(shell, cmd, name, &mut out);
-    out
-}
+Ctrl-C while waiting asks (on a terminal) whether to cancel the job; --cancel-on-interrupt
+cancels without asking; on a non-terminal the job is left running (exit 130).
 
-pub fn completions<C: CommandFactory>(a: &CompletionsArgs) -> ExitCode {
-    use std::io::Write;
-    let script = completion_script(a.shell, &mut C::command());
-    let mut so = std::io::stdout().lock();
-    match so.write_all(&script).and_then(|()| so.flush()) {
-        Ok(()) => ExitCode::SUCCESS,
-        // a closed pipe (`| head`) is not worth a message
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: writing the completion script: {e}");
-            ExitCode::from(6)
-        }
-    }
-}
+Exit codes:
+  0    the job succeeded (or, without --wait, was accepted)
+  1    the job failed (diverged, deadline exceeded, unsupported, internal)
+  2    invalid scene (checked locally, or 422 from the server)
+  3    the job was cancelled
+  4    the server could not be reached
+  5    401/403: missing or wrong token (--token / MLEMP_TOKEN)
+  6    other errors: queue full, bad response, I/O
+  130  interrupted (Ctrl-C); the job keeps running on the server";

@@ -1,9 +1,14 @@
 //! The server-facing side of the CLI: connection options, the HTTP client (reqwest on rustls
-//! with the ring provider), API errors mapped to exit codes, and the websocket connection.
+//! with the ring provider) reading the typed wire of `mlemp_api`, API errors mapped to exit
+//! codes, the bounded retry of 429 answers, and the websocket connection.
 
+use crate::wire;
 use clap::Args;
+use mlemp_api::{FieldError, Job, JobStatus, Problem};
+use serde::de::DeserializeOwned;
 use serde_json::Value;
 use std::process::ExitCode;
+use std::time::Duration;
 
 /// Exit codes of the server-facing commands (documented in `--help`).
 pub mod code {
@@ -59,8 +64,8 @@ pub enum ApiError {
     Unreachable(String),
     /// 401 or 403.
     Auth(u16, String),
-    /// 422: the scene's errors as (pointer, message, value).
-    Invalid(String, Vec<(String, String, Value)>),
+    /// 422: the detail and the scene's errors, each at its JSON pointer.
+    Invalid(String, Vec<FieldError>),
     /// Any other non-success status, with the problem's code and detail.
     Status(u16, String, String),
     /// A malformed response, a websocket failure, a local I/O error.
@@ -97,17 +102,22 @@ impl ApiError {
                 eprintln!("  (start one with `mlemp-server`, or pass --server / MLEMP_SERVER)");
             }
             ApiError::Auth(s, d) => {
-                eprintln!("error: {s} from {server}: {d}");
+                eprintln!("error: {s} from {server}: {}", clean(d));
                 eprintln!("  (pass the server's token with --token or MLEMP_TOKEN)");
             }
             ApiError::Invalid(d, errs) => {
-                eprintln!("error: the server refused the scene: {d}");
-                for (p, m, v) in errs {
-                    eprintln!("  {p}: {m} (got {v})");
+                eprintln!("error: the server refused the scene: {}", clean(d));
+                for e in errs {
+                    eprintln!(
+                        "  {}: {} (got {})",
+                        clean(&e.pointer),
+                        clean(&e.message),
+                        e.value
+                    );
                 }
             }
-            ApiError::Status(s, c, d) => eprintln!("error: {s} {c}: {d}"),
-            ApiError::Other(e) => eprintln!("error: {e}"),
+            ApiError::Status(s, c, d) => eprintln!("error: {s} {}: {}", clean(c), clean(d)),
+            ApiError::Other(e) => eprintln!("error: {}", clean(e)),
         }
         ExitCode::from(self.exit_code())
     }
@@ -128,11 +138,86 @@ fn from_reqwest(e: reqwest::Error) -> ApiError {
     }
 }
 
+/// The error for a non-success answer with body `text`: the problem's code and detail when
+/// the body is `application/problem+json`, else the first 300 characters of the body.
+fn status_error(status: reqwest::StatusCode, text: &str) -> ApiError {
+    let s = status.as_u16();
+    let problem: Option<Problem> = serde_json::from_str(text).ok();
+    let detail = problem
+        .as_ref()
+        .map(|p| p.detail.clone())
+        .unwrap_or_else(|| text.chars().take(300).collect());
+    match (s, problem) {
+        (401 | 403, _) => ApiError::Auth(s, detail),
+        (422, p) => ApiError::Invalid(detail, p.map(|p| p.errors).unwrap_or_default()),
+        (_, Some(p)) => ApiError::Status(s, p.code, detail),
+        (_, None) => ApiError::Status(
+            s,
+            status.canonical_reason().unwrap_or("error").to_string(),
+            detail,
+        ),
+    }
+}
+
+/// How a 429 (too many requests: the queue is full) is retried: at most `retries` more times,
+/// waiting the answer's `Retry-After` seconds, else `first` doubled on every retry, never more
+/// than `max` per wait.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Backoff {
+    /// Retries after the first attempt. Default: 5.
+    pub retries: u32,
+    /// First wait without a `Retry-After`. Default: 0.5 s.
+    pub first: Duration,
+    /// Longest single wait. Default: 30 s.
+    pub max: Duration,
+}
+
+impl Default for Backoff {
+    fn default() -> Self {
+        Backoff {
+            retries: 5,
+            first: Duration::from_millis(500),
+            max: Duration::from_secs(30),
+        }
+    }
+}
+
+impl Backoff {
+    /// The wait before retry number `attempt` (0 for the first retry).
+    pub fn delay(&self, attempt: u32, retry_after: Option<Duration>) -> Duration {
+        retry_after
+            .unwrap_or_else(|| self.first.saturating_mul(1u32 << attempt.min(16)))
+            .min(self.max)
+    }
+}
+
+/// `Retry-After` as delay-seconds (the HTTP-date form is not used by mlemp-server).
+fn retry_after(resp: &reqwest::Response) -> Option<Duration> {
+    resp.headers()
+        .get(reqwest::header::RETRY_AFTER)?
+        .to_str()
+        .ok()?
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .map(Duration::from_secs)
+}
+
+/// What `DELETE /v1/jobs/{id}` did.
+#[derive(Debug)]
+pub enum Deleted {
+    /// The job and its files are gone.
+    Removed,
+    /// The job is still there: an older server, where DELETE cancels (the job as it is now).
+    KeptByOldServer(Box<Job>),
+}
+
 /// A connection to one server.
 pub struct Api {
     pub base: String,
     token: Option<String>,
     http: reqwest::Client,
+    backoff: Backoff,
 }
 
 #[allow(deprecated)]
@@ -151,13 +236,14 @@ impl Api {
             )));
         }
         let http = reqwest::Client::builder()
-            .connect_timeout(std::time::Duration::from_secs(10))
+            .connect_timeout(Duration::from_secs(10))
             .build()
             .map_err(|e| ApiError::Other(format!("cannot build the HTTP client: {e}")))?;
         Ok(Api {
             base,
             token: args.token.clone().filter(|t| !t.is_empty()),
             http,
+            backoff: Backoff::default(),
         })
     }
 
@@ -172,65 +258,69 @@ impl Api {
         }
     }
 
-    async fn check(resp: reqwest::Response) -> Result<reqwest::Response, ApiError> {
+    /// Send, retrying 429 answers as [`Backoff`] says; the response of any status.
+    async fn send_raw(&self, rb: reqwest::RequestBuilder) -> Result<reqwest::Response, ApiError> {
+        let rb = self.auth(rb);
+        let mut attempt = 0;
+        loop {
+            // a request with a streamed body cannot be cloned: it is sent once, unretried
+            let resp = match rb.try_clone() {
+                Some(r) => r.send().await.map_err(from_reqwest)?,
+                None => return rb.send().await.map_err(from_reqwest),
+            };
+            if resp.status() != reqwest::StatusCode::TOO_MANY_REQUESTS
+                || attempt >= self.backoff.retries
+            {
+                return Ok(resp);
+            }
+            let wait = self.backoff.delay(attempt, retry_after(&resp));
+            eprintln!(
+                "server busy (429): retry {} of {} in {:.1} s",
+                attempt + 1,
+                self.backoff.retries,
+                wait.as_secs_f64()
+            );
+            tokio::time::sleep(wait).await;
+            attempt += 1;
+        }
+    }
+
+    /// Send; a non-success status is an error.
+    async fn send(&self, rb: reqwest::RequestBuilder) -> Result<reqwest::Response, ApiError> {
+        let resp = self.send_raw(rb).await?;
         let status = resp.status();
         if status.is_success() {
             return Ok(resp);
         }
-        let s = status.as_u16();
         let text = resp.text().await.unwrap_or_default();
-        let problem: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
-        let detail = problem
-            .get("detail")
-            .and_then(Value::as_str)
-            .map(str::to_string)
-            .unwrap_or_else(|| text.chars().take(300).collect());
-        let pcode = problem
-            .get("code")
-            .and_then(Value::as_str)
-            .unwrap_or(status.canonical_reason().unwrap_or("error"))
-            .to_string();
-        Err(match s {
-            401 | 403 => ApiError::Auth(s, detail),
-            422 => {
-                let errs = problem
-                    .get("errors")
-                    .and_then(Value::as_array)
-                    .map(|a| {
-                        a.iter()
-                            .map(|e| {
-                                (
-                                    e.get("pointer")
-                                        .and_then(Value::as_str)
-                                        .unwrap_or("")
-                                        .to_string(),
-                                    e.get("message")
-                                        .and_then(Value::as_str)
-                                        .unwrap_or("")
-                                        .to_string(),
-                                    e.get("value").cloned().unwrap_or(Value::Null),
-                                )
-                            })
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                ApiError::Invalid(detail, errs)
-            }
-            _ => ApiError::Status(s, pcode, detail),
-        })
+        Err(status_error(status, &text))
     }
 
-    async fn send(&self, rb: reqwest::RequestBuilder) -> Result<reqwest::Response, ApiError> {
-        let resp = self.auth(rb).send().await.map_err(from_reqwest)?;
-        Self::check(resp).await
-    }
-
-    /// GET `path` as JSON.
-    pub async fn get_json(&self, path: &str) -> Result<Value, ApiError> {
-        let r = self.send(self.http.get(self.url(path))).await?;
-        r.json()
+    async fn text(resp: reqwest::Response, what: &str) -> Result<String, ApiError> {
+        resp.text()
             .await
-            .map_err(|e| ApiError::Other(format!("bad JSON from GET {path}: {e}")))
+            .map_err(|e| ApiError::Other(format!("reading {what}: {e}")))
+    }
+
+    fn typed<T: DeserializeOwned>(text: &str, what: &str) -> Result<T, ApiError> {
+        wire::from_str(text).map_err(|e| ApiError::Other(format!("bad JSON from {what}: {e}")))
+    }
+
+    /// GET `path` as JSON text.
+    pub async fn get_text(&self, path: &str) -> Result<String, ApiError> {
+        let r = self.send(self.http.get(self.url(path))).await?;
+        Self::text(r, &format!("GET {path}")).await
+    }
+
+    /// GET `path` as the wire type `T`.
+    pub async fn get<T: DeserializeOwned>(&self, path: &str) -> Result<T, ApiError> {
+        let text = self.get_text(path).await?;
+        Self::typed(&text, &format!("GET {path}"))
+    }
+
+    /// GET job `id`.
+    pub async fn job(&self, id: &str) -> Result<Job, ApiError> {
+        self.get(&job_path(id)).await
     }
 
     /// GET `path` as bytes.
@@ -243,22 +333,51 @@ impl Api {
     }
 
     /// POST a scene; the job.
-    pub async fn submit(&self, scene: &Value) -> Result<Value, ApiError> {
+    pub async fn submit(&self, scene: &Value) -> Result<Job, ApiError> {
         let r = self
             .send(self.http.post(self.url("/v1/jobs")).json(scene))
             .await?;
-        r.json()
-            .await
-            .map_err(|e| ApiError::Other(format!("bad JSON from POST /v1/jobs: {e}")))
+        let text = Self::text(r, "POST /v1/jobs").await?;
+        Self::typed(&text, "POST /v1/jobs")
     }
 
-    /// DELETE the job (cancel); the job.
-    pub async fn cancel(&self, id: &str) -> Result<Value, ApiError> {
+    /// Cancel job `id` (`POST /v1/jobs/{id}/cancel`); the job. A server that answers 404 or
+    /// 405 (one that predates the cancel route) is asked with `DELETE /v1/jobs/{id}`, which
+    /// cancels there.
+    pub async fn cancel(&self, id: &str) -> Result<Job, ApiError> {
+        let path = format!("{}/cancel", job_path(id));
+        let resp = self.send_raw(self.http.post(self.url(&path))).await?;
+        let status = resp.status();
+        let text = Self::text(resp, &format!("POST {path}")).await?;
+        if status.is_success() {
+            return Self::typed(&text, &format!("POST {path}"));
+        }
+        // 404 on a newer server means no such job, and DELETE then answers 404 as well; a job
+        // that exists is never 404 there, so DELETE only reaches servers without the route
+        let no_route = status == reqwest::StatusCode::METHOD_NOT_ALLOWED
+            || status == reqwest::StatusCode::NOT_FOUND;
+        if !no_route {
+            return Err(status_error(status, &text));
+        }
         let path = job_path(id);
         let r = self.send(self.http.delete(self.url(&path))).await?;
-        r.json()
-            .await
-            .map_err(|e| ApiError::Other(format!("bad JSON from DELETE {path}: {e}")))
+        let text = Self::text(r, &format!("DELETE {path}")).await?;
+        Self::typed(&text, &format!("DELETE {path}"))
+    }
+
+    /// Remove finished job `id` and its files (`DELETE /v1/jobs/{id}`), then check that it is
+    /// gone (an older server, where DELETE cancels, still has it).
+    ///
+    /// # Errors
+    /// 409 while the job is queued or running, 404 for no such job, as [`ApiError`].
+    pub async fn delete(&self, id: &str) -> Result<Deleted, ApiError> {
+        let path = job_path(id);
+        self.send(self.http.delete(self.url(&path))).await?;
+        match self.job(id).await {
+            Err(ApiError::Status(404, ..)) => Ok(Deleted::Removed),
+            Ok(job) => Ok(Deleted::KeptByOldServer(Box::new(job))),
+            Err(e) => Err(e),
+        }
     }
 
     /// Open the job's event websocket.
@@ -300,21 +419,9 @@ impl Api {
                     .as_ref()
                     .map(|b| String::from_utf8_lossy(b).to_string())
                     .unwrap_or_default();
-                let problem: Value = serde_json::from_str(&body).unwrap_or(Value::Null);
-                let detail = problem
-                    .get("detail")
-                    .and_then(Value::as_str)
-                    .unwrap_or(&body)
-                    .to_string();
-                let pcode = problem
-                    .get("code")
-                    .and_then(Value::as_str)
-                    .unwrap_or("error")
-                    .to_string();
-                Err(match s {
-                    401 | 403 => ApiError::Auth(s, detail),
-                    _ => ApiError::Status(s, pcode, detail),
-                })
+                let status = reqwest::StatusCode::from_u16(s)
+                    .unwrap_or(reqwest::StatusCode::INTERNAL_SERVER_ERROR);
+                Err(status_error(status, &body))
             }
             Err(WsError::Io(e)) => Err(ApiError::Unreachable(e.to_string())),
             Err(e) => Err(ApiError::Other(format!("websocket {url}: {e}"))),
@@ -345,17 +452,31 @@ pub fn runtime() -> Result<tokio::runtime::Runtime, ApiError> {
         .map_err(|e| ApiError::Other(format!("cannot start the async runtime: {e}")))
 }
 
-/// A string field of a job.
-pub fn s<'a>(job: &'a Value, key: &str) -> &'a str {
-    job.get(key).and_then(Value::as_str).unwrap_or("")
+/// The exit code for a job's final status.
+pub fn status_code(job: &Job) -> u8 {
+    match job.status {
+        JobStatus::Succeeded => code::OK,
+        JobStatus::Cancelled => code::CANCELLED,
+        _ => code::FAILED,
+    }
 }
 
-/// The exit code for a job's final status.
-pub fn status_code(job: &Value) -> u8 {
-    match s(job, "status") {
-        "succeeded" => code::OK,
-        "cancelled" => code::CANCELLED,
-        _ => code::FAILED,
+/// The wire name of a job status (`succeeded`).
+pub fn status_name(s: JobStatus) -> &'static str {
+    match s {
+        JobStatus::Queued => "queued",
+        JobStatus::Running => "running",
+        JobStatus::Succeeded => "succeeded",
+        JobStatus::Failed => "failed",
+        JobStatus::Cancelled => "cancelled",
+    }
+}
+
+/// The wire name of a serde unit enum (`deadline_exceeded`); empty if it is not a string.
+pub fn wire_name<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(Value::String(s)) => s,
+        _ => String::new(),
     }
 }
 

@@ -1,24 +1,20 @@
 //! mlemp-client: run scenes locally, validate them, submit them to a server, plot and compare
 //! run directories, and run parameter studies.
 
-mod bench;
-mod centre_field;
-mod compare;
-mod fields_cmd;
+mod commands;
+mod follow;
 mod help;
 mod http;
-mod interp_study;
-mod jobs;
 mod plot;
-mod run;
 mod rundir;
-mod streamlines;
 mod study;
-mod submit;
-mod watch;
+mod wire;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use commands::{
+    IdArgs, bench, cancel, compare, completions, delete, fields, interp_study, list,
+    plot as plot_cmd, result, run, status, study as study_cmd, submit, validate, watch,
+};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -46,68 +42,47 @@ enum Command {
     InterpStudy(interp_study::InterpStudyArgs),
     /// Check a scene and print every error with its JSON pointer.
     #[command(after_help = help::VALIDATE)]
-    Validate {
-        /// Scene file (JSON).
-        scene: PathBuf,
-        /// Override a scene value: `--set grid.nx=32` (dotted path, JSON value).
-        #[arg(long = "set", value_name = "PATH=VALUE")]
-        set: Vec<String>,
-    },
+    Validate(validate::ValidateArgs),
     /// Validate a scene locally, submit it to a server and print the job id; with --wait follow
     /// it and download its run directory.
-    #[command(after_help = SUBMIT_HELP)]
+    #[command(after_help = help::SUBMIT)]
     Submit(submit::SubmitArgs),
     /// Follow a job's progress until it ends.
     #[command(after_help = help::with_exit_codes(help::WATCH))]
-    Watch(jobs::WatchArgs),
+    Watch(watch::WatchArgs),
     /// Show one job.
     #[command(after_help = help::with_exit_codes(help::STATUS))]
-    Status(jobs::IdArgs),
+    Status(IdArgs),
     /// List jobs, newest first.
     #[command(after_help = help::with_exit_codes(help::LIST))]
-    List(jobs::ListArgs),
+    List(list::ListArgs),
     /// Cancel a job (idempotent; a finished job is left as it is).
     #[command(after_help = help::with_exit_codes(help::CANCEL))]
-    Cancel(jobs::IdArgs),
+    Cancel(IdArgs),
+    /// Remove a finished job and its files from the server (a running job: cancel it first).
+    #[command(after_help = help::with_exit_codes(help::DELETE))]
+    Delete(IdArgs),
     /// Download a job's fields as JSON, NumPy .npy or legacy VTK.
     #[command(after_help = help::with_exit_codes(help::FIELDS))]
-    Fields(fields_cmd::FieldsArgs),
+    Fields(fields::FieldsArgs),
     /// Show a finished job's result.json (status, metrics, probes).
     #[command(after_help = help::with_exit_codes(help::RESULT))]
-    Result(jobs::IdArgs),
+    Result(IdArgs),
     /// Compare a run directory's error metrics with a tolerance (exit 1 beyond it).
     #[command(after_help = help::COMPARE)]
     Compare(compare::CompareArgs),
     /// Plot a run directory: speed heat map with velocity arrows and the probe profiles
     /// (against Ghia et al. 1982 for cavity runs) as a PNG.
     #[command(after_help = help::PLOT)]
-    Plot(plot::PlotArgs),
+    Plot(plot_cmd::PlotArgs),
     /// Run a parameter study (every variant of a study file, locally or on a server): error,
     /// CPU seconds, steps and peak memory per variant as study.csv, study.json and a Pareto plot.
     #[command(after_help = help::STUDY)]
-    Study(study::StudyArgs),
+    Study(study_cmd::StudyArgs),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish) to stdout.
     #[command(after_help = help::COMPLETIONS)]
-    Completions(help::CompletionsArgs),
+    Completions(completions::CompletionsArgs),
 }
-
-const SUBMIT_HELP: &str = "Examples:
-  mlemp-client submit cases/cavity-re100.json
-  mlemp-client submit cases/cavity-re100.json --set grid.nx=32 --set grid.ny=32 --wait --out runs/c32
-  MLEMP_SERVER=http://host:8080 MLEMP_TOKEN=secret mlemp-client submit cases/couette-re100.json --wait
-
-Ctrl-C while waiting asks (on a terminal) whether to cancel the job; --cancel-on-interrupt
-cancels without asking; on a non-terminal the job is left running (exit 130).
-
-Exit codes:
-  0    the job succeeded (or, without --wait, was accepted)
-  1    the job failed (diverged, deadline exceeded, unsupported, internal)
-  2    invalid scene (checked locally, or 422 from the server)
-  3    the job was cancelled
-  4    the server could not be reached
-  5    401/403: missing or wrong token (--token / MLEMP_TOKEN)
-  6    other errors: queue full, bad response, I/O
-  130  interrupted (Ctrl-C); the job keeps running on the server";
 
 /// Local commands that only write to stdout/stderr and files: with the default SIGPIPE action
 /// they end quietly when the reader goes away (`mlemp-client run ... | head`) instead of
@@ -128,7 +103,7 @@ fn main() -> ExitCode {
         Command::Run(_)
             | Command::Bench(_)
             | Command::InterpStudy(_)
-            | Command::Validate { .. }
+            | Command::Validate(_)
             | Command::Compare(_)
             | Command::Plot(_)
     ) {
@@ -138,33 +113,19 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Bench(args) => bench::bench(&args),
         Command::InterpStudy(args) => interp_study::run(&args),
-        Command::Validate { scene, set } => match run::load_scene(&scene, &set) {
-            Ok(s) => {
-                println!(
-                    "{}: ok ({}x{} cells, {} particles per cell)",
-                    scene.display(),
-                    s.grid.nx,
-                    s.grid.ny,
-                    s.particles.per_cell
-                );
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprint!("{e}");
-                ExitCode::from(2)
-            }
-        },
+        Command::Validate(a) => validate::validate(&a),
         Command::Submit(a) => submit::submit(&a),
-        Command::Watch(a) => jobs::watch(&a),
-        Command::Status(a) => jobs::status(&a),
-        Command::List(a) => jobs::list(&a),
-        Command::Cancel(a) => jobs::cancel(&a),
-        Command::Fields(a) => fields_cmd::fields(&a),
-        Command::Result(a) => jobs::result(&a),
+        Command::Watch(a) => watch::watch(&a),
+        Command::Status(a) => status::status(&a),
+        Command::List(a) => list::list(&a),
+        Command::Cancel(a) => cancel::cancel(&a),
+        Command::Delete(a) => delete::delete(&a),
+        Command::Fields(a) => fields::fields(&a),
+        Command::Result(a) => result::result(&a),
         Command::Compare(a) => compare::compare(&a),
-        Command::Plot(a) => plot::plot(&a),
-        Command::Study(a) => study::study(&a),
-        Command::Completions(a) => help::completions::<Cli>(&a),
+        Command::Plot(a) => plot_cmd::plot(&a),
+        Command::Study(a) => study_cmd::study(&a),
+        Command::Completions(a) => completions::completions::<Cli>(&a),
     }
 }
 
@@ -217,7 +178,7 @@ mod tests {
             Shell::PowerShell,
             Shell::Elvish,
         ] {
-            let script = help::completion_script(shell, &mut Cli::command());
+            let script = completions::completion_script(shell, &mut Cli::command());
             let text = String::from_utf8(script).expect("utf-8 script");
             assert!(text.len() > 1000, "{shell}: {} bytes", text.len());
             for n in &names {

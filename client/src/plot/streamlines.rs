@@ -10,7 +10,7 @@
 //!
 //! Owns: the tracing. Must not depend on plotting.
 
-use crate::centre_field::CentreGrid;
+use super::centre_field::CentreGrid;
 
 /// Tracing parameters.
 #[derive(Debug, Clone, Copy)]

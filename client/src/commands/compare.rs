@@ -1,7 +1,9 @@
 //! `mlemp-client compare DIR [--tolerance X]`: the run's errors against its reference
 //! (result.json `metrics`, computed by the core), as a table; non-zero exit beyond tolerance.
 
+use crate::wire;
 use clap::Args;
+use mlemp_api::{RunResult, Scene};
 use serde_json::Value;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,14 +31,16 @@ pub fn is_max_error(name: &str) -> bool {
         || name.contains("rel_err")
 }
 
-/// Rows (name, value, checked, within tolerance).
-pub fn rows(result: &Value, tol: f64) -> Vec<(String, f64, bool, bool)> {
-    let Some(m) = result.get("metrics").and_then(Value::as_object) else {
-        return Vec::new();
-    };
-    m.iter()
-        .filter_map(|(k, v)| {
-            let x = v.as_f64()?;
+/// Rows (name, value, checked, within tolerance); metrics written as null (not finite) are
+/// left out.
+pub fn rows(result: &RunResult, tol: f64) -> Vec<(String, f64, bool, bool)> {
+    result
+        .metrics
+        .iter()
+        .filter_map(|(k, &x)| {
+            if x.is_nan() {
+                return None;
+            }
             let checked = is_max_error(k);
             // NaN is never within tolerance
             let ok = !checked || x.abs() <= tol;
@@ -54,10 +58,10 @@ pub fn compare(a: &CompareArgs) -> ExitCode {
             return ExitCode::from(6);
         }
     };
-    let result: Value = match serde_json::from_str(&text) {
+    let result: RunResult = match wire::from_str(&text) {
         Ok(v) => v,
         Err(e) => {
-            eprintln!("error: {} is not JSON: {e}", p.display());
+            eprintln!("error: {} is not a result.json: {e}", p.display());
             return ExitCode::from(6);
         }
     };
@@ -83,12 +87,11 @@ pub fn compare(a: &CompareArgs) -> ExitCode {
             .unwrap_or_default()
         );
     } else {
-        let reference = result
-            .pointer("/metrics")
-            .map(|_| ())
-            .and_then(|()| std::fs::read_to_string(a.dir.join("scene.json")).ok())
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-            .and_then(|s| s.pointer("/output/reference").cloned())
+        let reference = std::fs::read_to_string(a.dir.join("scene.json"))
+            .ok()
+            .and_then(|t| Scene::from_json(&t).ok())
+            .and_then(|s| s.output.reference)
+            .and_then(|r| serde_json::to_value(r).ok())
             .map(|r| r.to_string())
             .unwrap_or_else(|| "none".into());
         println!("{}: reference {reference}", a.dir.display());

@@ -1,9 +1,10 @@
 //! `mlemp-client submit SCENE`: validate locally, POST /v1/jobs, print the job id; with
 //! `--wait` follow the job and download its run directory.
 
-use crate::http::{self, Api, ApiError, ServerArgs, code, s};
-use crate::watch::{self, OnInterrupt, Outcome};
+use crate::follow::{self, OnInterrupt, Outcome};
+use crate::http::{self, Api, ApiError, ServerArgs, code};
 use clap::Args;
+use mlemp_api::JobStatus;
 use mlemp_core::scene::apply_override;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -47,7 +48,7 @@ fn scene_value(path: &Path, set: &[String]) -> Result<Value, String> {
 
 pub fn submit(args: &SubmitArgs) -> ExitCode {
     // the same loader (and the same error text, with pointers) as `run` and `validate`
-    if let Err(e) = crate::run::load_scene(&args.scene, &args.set) {
+    if let Err(e) = super::run::load_scene(&args.scene, &args.set) {
         eprint!("{e}");
         return ExitCode::from(code::INVALID);
     }
@@ -71,7 +72,7 @@ pub fn submit(args: &SubmitArgs) -> ExitCode {
 async fn go(args: &SubmitArgs, value: &Value) -> Result<ExitCode, ApiError> {
     let api = Api::new(&args.srv)?;
     let job = api.submit(value).await?;
-    let id = s(&job, "id").to_string();
+    let id = job.id.clone();
     if id.is_empty() {
         return Err(ApiError::Other(
             "the server answered without a job id".into(),
@@ -80,7 +81,7 @@ async fn go(args: &SubmitArgs, value: &Value) -> Result<ExitCode, ApiError> {
     if args.quiet || !args.wait {
         println!("{id}");
     } else {
-        println!("submitted job {id} ({})", http::clean(s(&job, "name")));
+        println!("submitted job {id} ({})", http::clean(&job.name));
     }
     if !args.wait {
         return Ok(ExitCode::SUCCESS);
@@ -101,12 +102,12 @@ pub async fn finish(
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<ExitCode, ApiError> {
-    let job = match watch::follow(api, id, on_int, quiet).await? {
+    let job = match follow::follow(api, id, on_int, quiet).await? {
         Outcome::Final(j) => j,
         Outcome::Detached => return Ok(ExitCode::from(code::INTERRUPTED)),
     };
-    let summary = watch::summary(&job);
-    if s(&job, "status") == "succeeded" {
+    let summary = follow::summary(&job);
+    if job.status == JobStatus::Succeeded {
         if !quiet {
             println!("{summary}");
         }
@@ -115,7 +116,7 @@ pub async fn finish(
     }
     let default = PathBuf::from("runs").join(id);
     let dir = out.unwrap_or(&default);
-    match watch::download(api, id, dir).await {
+    match follow::download(api, id, dir).await {
         Ok(files) if files.is_empty() => {
             if !quiet {
                 println!("no run directory to download");
@@ -127,7 +128,7 @@ pub async fn finish(
             }
         }
         // a failed or cancelled job may have no files: its status decides the exit code
-        Err(e) if s(&job, "status") != "succeeded" => {
+        Err(e) if job.status != JobStatus::Succeeded => {
             if !quiet {
                 eprintln!("(no run directory downloaded: {})", e.message());
             }

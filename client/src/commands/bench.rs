@@ -1,7 +1,7 @@
 //! `mlemp-client bench`: time a scene to its stop criterion (default: cavity Re 100 at 64^2 to
 //! steady state) over repeated in-process runs and print the median CPU seconds beside the error.
 
-use crate::run::prepare;
+use super::run::prepare;
 use crate::rundir::cpu_seconds;
 use clap::Args;
 use mlemp_core::{Diagnostics, Monitor, Simulation, Status};

@@ -1,10 +1,11 @@
 //! Following a job's websocket events (`submit --wait`, `watch`): a progress bar on a terminal,
 //! plain lines otherwise; Ctrl-C handling; downloading the run directory.
 
-use crate::http::{Api, ApiError, clean, job_path, s};
+use crate::http::{Api, ApiError, clean, job_path, status_name, wire_name};
+use crate::wire;
 use futures_util::StreamExt;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::Value;
+use mlemp_api::{Diagnostics, Event, FileList, Job, JobStatus};
 use std::io::{IsTerminal, Write};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -13,7 +14,7 @@ use tokio_tungstenite::tungstenite::Message;
 /// What to do on Ctrl-C.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OnInterrupt {
-    /// Send DELETE and keep following until the job is cancelled.
+    /// Cancel the job and keep following until it is cancelled.
     Cancel,
     /// Ask on a terminal; leave the job running elsewhere (or when the answer is no).
     Ask,
@@ -23,8 +24,8 @@ pub enum OnInterrupt {
 
 /// How following ended.
 pub enum Outcome {
-    /// The job reached a final state (the job JSON).
-    Final(Value),
+    /// The job reached a final state.
+    Final(Box<Job>),
     /// The user interrupted; the job keeps running.
     Detached,
 }
@@ -37,7 +38,9 @@ struct Display {
     t_end: f64,
     first: Option<(Instant, f64)>,
     last_line: Option<Instant>,
-    last_status: String,
+    /// Step of the last progress line printed.
+    last_step: Option<u64>,
+    last_status: Option<JobStatus>,
 }
 
 fn fmt_eta(eta: Option<f64>) -> String {
@@ -74,7 +77,8 @@ impl Display {
             t_end: f64::NAN,
             first: None,
             last_line: None,
-            last_status: String::new(),
+            last_step: None,
+            last_status: None,
         }
     }
 
@@ -88,32 +92,32 @@ impl Display {
         }
     }
 
-    fn job(&mut self, job: &Value) {
-        if let Some(t) = job.pointer("/progress/t_end").and_then(Value::as_f64) {
-            self.t_end = t;
+    /// A job from a snapshot or state event: its last record (when not shown yet), then the
+    /// status when it changed, so a final state follows the final progress line.
+    fn job(&mut self, job: &Job) {
+        self.t_end = job.progress.t_end;
+        if let Some(rec) = &job.last {
+            self.record(rec, true);
         }
-        let st = s(job, "status").to_string();
-        if st != self.last_status {
-            let mut text = format!("job {} {st}", s(job, "id"));
-            if let Some(r) = job.get("restart").filter(|r| !r.is_null()) {
+        if self.last_status != Some(job.status) {
+            let mut text = format!("job {} {}", job.id, status_name(job.status));
+            if let Some(r) = &job.restart {
                 text.push_str(&format!(
                     " (restarted from {} at step {})",
-                    r.get("from").and_then(Value::as_str).unwrap_or("?"),
-                    r.get("step").and_then(Value::as_u64).unwrap_or(0)
+                    wire_name(&r.from),
+                    r.step
                 ));
             }
             self.line(&text);
-            self.last_status = st;
-        }
-        if let Some(rec) = job.get("last").filter(|r| !r.is_null()) {
-            self.record(rec, true);
+            self.last_status = Some(job.status);
         }
     }
 
-    fn record(&mut self, rec: &Value, force: bool) {
-        let f = |k: &str| rec.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
-        let step = rec.get("step").and_then(Value::as_u64).unwrap_or(0);
-        let t = f("t");
+    /// One diagnostics record: the bar's message, or a plain line at most once a second
+    /// (`force`: now, unless this step was the last line already).
+    fn record(&mut self, rec: &Diagnostics, force: bool) {
+        let step = rec.step;
+        let t = rec.t;
         let frac = if self.t_end > 0.0 {
             (t / self.t_end).clamp(0.0, 1.0)
         } else {
@@ -123,7 +127,7 @@ impl Display {
         let (t0, f0) = *self.first.get_or_insert((now, frac));
         let el = now.duration_since(t0).as_secs_f64();
         let eta = (frac > f0 && el >= 0.5).then(|| el * (1.0 - frac) / (frac - f0));
-        let res = f("steady_residual");
+        let res = rec.steady_residual;
         // no steady residual before the first averaging window
         let res = if res.is_finite() {
             format!("{res:.3e}")
@@ -134,24 +138,26 @@ impl Display {
             "step {step} t {t:.4}/{} eta {} residual {res} cfl {:.3}",
             self.t_end,
             fmt_eta(eta),
-            f("cfl"),
+            rec.cfl,
         );
         if let Some(b) = &self.bar {
             b.set_position((frac * 1000.0) as u64);
             b.set_message(msg);
         } else if !self.quiet
+            && self.last_step != Some(step)
             && (force
                 || self
                     .last_line
                     .is_none_or(|l| l.elapsed() >= Duration::from_secs(1)))
         {
             self.last_line = Some(now);
+            self.last_step = Some(step);
             println!(
                 "step {step} t {t:.4}/{} ({:.1}%) eta {} residual {res} cfl {:.3}",
                 self.t_end,
                 100.0 * frac,
                 fmt_eta(eta),
-                f("cfl"),
+                rec.cfl,
             );
         }
     }
@@ -183,10 +189,6 @@ async fn ask_cancel(id: &str, bar: Option<&ProgressBar>) -> bool {
         b.enable_steady_tick(Duration::from_millis(200));
     }
     yes
-}
-
-fn is_final(job: &Value) -> bool {
-    matches!(s(job, "status"), "succeeded" | "failed" | "cancelled")
 }
 
 /// Follow job `id` until it reaches a final state (reconnecting if the socket drops early).
@@ -221,32 +223,27 @@ async fn follow_inner(
                         Some(Ok(Message::Close(_))) | None | Some(Err(_)) => break,
                         Some(Ok(_)) => continue,
                     };
-                    let ev: Value = serde_json::from_str(&text).map_err(|e| {
-                        ApiError::Other(format!("bad event from the server: {e}"))
-                    })?;
-                    match ev.get("type").and_then(Value::as_str) {
-                        Some("snapshot") => {
-                            if let Some(job) = ev.get("job") {
-                                disp.job(job);
-                                if is_final(job) {
-                                    return Ok(Outcome::Final(job.clone()));
-                                }
+                    let ev: Event = match wire::from_str(&text) {
+                        Ok(ev) => ev,
+                        // an event this client cannot read (an unknown type, a number sent as
+                        // null inside a tagged event): the job itself says where it stands
+                        Err(_) => {
+                            let job = api.job(id).await?;
+                            if job.status.is_final() {
+                                disp.job(&job);
+                                return Ok(Outcome::Final(Box::new(job)));
+                            }
+                            continue;
+                        }
+                    };
+                    match ev {
+                        Event::Snapshot { job, .. } | Event::State { job } => {
+                            disp.job(&job);
+                            if job.status.is_final() {
+                                return Ok(Outcome::Final(Box::new(job)));
                             }
                         }
-                        Some("record") => {
-                            if let Some(r) = ev.get("record") {
-                                disp.record(r, false);
-                            }
-                        }
-                        Some("state") => {
-                            if let Some(job) = ev.get("job") {
-                                disp.job(job);
-                                if is_final(job) {
-                                    return Ok(Outcome::Final(job.clone()));
-                                }
-                            }
-                        }
-                        _ => {}
+                        Event::Record { record } => disp.record(&record, false),
                     }
                 }
                 r = &mut sig => {
@@ -278,17 +275,17 @@ async fn follow_inner(
                     let job = api.cancel(id).await?;
                     cancelling = true;
                     disp.line(&format!("cancel requested for job {id}"));
-                    if is_final(&job) {
-                        return Ok(Outcome::Final(job));
+                    if job.status.is_final() {
+                        return Ok(Outcome::Final(Box::new(job)));
                     }
                 }
             }
         }
         // the socket closed without a final state: ask, then reconnect
-        let job = api.get_json(&job_path(id)).await?;
-        if is_final(&job) {
+        let job = api.job(id).await?;
+        if job.status.is_final() {
             disp.job(&job);
-            return Ok(Outcome::Final(job));
+            return Ok(Outcome::Final(Box::new(job)));
         }
         drops += 1;
         if drops > 20 {
@@ -301,22 +298,19 @@ async fn follow_inner(
 }
 
 /// One-line summary of a finished job.
-pub fn summary(job: &Value) -> String {
-    let mut out = format!("job {} {}", s(job, "id"), s(job, "status"));
-    if let Some(r) = job.get("reason").and_then(Value::as_str) {
-        out.push_str(&format!(" ({r})"));
+pub fn summary(job: &Job) -> String {
+    let mut out = format!("job {} {}", job.id, status_name(job.status));
+    if let Some(r) = job.reason {
+        out.push_str(&format!(" ({})", wire_name(&r)));
     }
-    if let Some(c) = job.get("stopped_by").and_then(Value::as_str) {
-        out.push_str(&format!(" (stopped by {c})"));
+    if let Some(c) = job.stopped_by {
+        out.push_str(&format!(" (stopped by {})", wire_name(&c)));
     }
-    if let Some(p) = job.get("progress") {
-        out.push_str(&format!(
-            " after {} steps, t = {:.4}",
-            p.get("step").and_then(Value::as_u64).unwrap_or(0),
-            p.get("t").and_then(Value::as_f64).unwrap_or(f64::NAN)
-        ));
-    }
-    if let Some(m) = job.get("message").and_then(Value::as_str) {
+    out.push_str(&format!(
+        " after {} steps, t = {:.4}",
+        job.progress.step, job.progress.t
+    ));
+    if let Some(m) = &job.message {
         out.push_str(&format!(": {m}"));
     }
     clean(&out)
@@ -324,17 +318,8 @@ pub fn summary(job: &Value) -> String {
 
 /// Download every run-directory file of finished job `id` into `dir`; the names written.
 pub async fn download(api: &Api, id: &str, dir: &Path) -> Result<Vec<String>, ApiError> {
-    let list = api.get_json(&format!("{}/files", job_path(id))).await?;
-    let names: Vec<String> = list
-        .get("files")
-        .and_then(Value::as_array)
-        .map(|a| {
-            a.iter()
-                .filter_map(Value::as_str)
-                .map(str::to_string)
-                .collect()
-        })
-        .unwrap_or_default();
+    let list: FileList = api.get(&format!("{}/files", job_path(id))).await?;
+    let names = list.files;
     std::fs::create_dir_all(dir)
         .map_err(|e| ApiError::Other(format!("creating {}: {e}", dir.display())))?;
     let mut written = Vec::new();
