@@ -1,16 +1,18 @@
 //! A local command whose reader has gone away (`| head`) ends quietly by SIGPIPE, like a
 //! Unix filter, instead of panicking on the broken pipe.
 
+mod support;
+
 use std::io::Read;
 use std::os::unix::process::ExitStatusExt;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 /// SIGPIPE on Linux.
 const SIGPIPE: i32 = 13;
 
 #[test]
 fn interp_study_into_a_closed_pipe_ends_by_sigpipe_without_a_panic() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mlemp-client"))
+    let mut child = support::bin()
         .args(["interp-study", "--function", "f", "--n", "9,17"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -1,13 +1,8 @@
 //! `plot` and `compare` on a local run directory (no server).
 
-use std::path::PathBuf;
-use std::process::Command;
+mod support;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mlemp-client"));
-    c.current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."));
-    c
-}
+use support::bin;
 
 fn local_run(dir: &std::path::Path) {
     let o = bin()

@@ -2,24 +2,15 @@
 //! 127.0.0.1:0, the `mlemp-client` binary as a child process (stdout/stderr are pipes, so the
 //! non-terminal output path is what runs).
 
+mod support;
+
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+use support::{bin, no_control, read_json, text, workspace};
 
 const THREADS: usize = 2;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mlemp-client"));
-    c.current_dir(workspace());
-    c.env_remove("MLEMP_SERVER").env_remove("MLEMP_TOKEN");
-    c
-}
-
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 struct Srv {
     url: String,
@@ -81,25 +72,6 @@ fn sets(extra: &[&str]) -> Vec<String> {
         .chain(extra)
         .flat_map(|s| ["--set".to_string(), s.to_string()])
         .collect()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn no_control(bytes: &[u8]) -> bool {
-    String::from_utf8_lossy(bytes)
-        .chars()
-        .all(|c| c == '\n' || !c.is_control())
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).expect("read")).expect("json")
 }
 
 #[test]
@@ -174,6 +146,22 @@ fn submit_wait_equals_local_run_and_job_commands_work() {
             .as_object()
             .is_some_and(|m| m.contains_key("ghia_u_max_abs")),
         "{ra}"
+    );
+    // the plain lines end with the final progress line, then the state
+    let lines: Vec<&str> = out.lines().collect();
+    let state = lines
+        .iter()
+        .position(|l| l.starts_with(&format!("job {id} succeeded")))
+        .expect("a state line");
+    let last_step = ra["last"]["step"].as_u64().expect("last step");
+    assert!(
+        state > 0
+            && lines[state - 1].starts_with(&format!("step {last_step} t 0.5000/0.5 (100.0%)")),
+        "line before the state is not the final progress line:\n{out}"
+    );
+    assert!(
+        lines[state + 1..].iter().all(|l| !l.starts_with("step ")),
+        "a progress line after the state:\n{out}"
     );
 
     // status / list / result / fields against the finished job
@@ -553,5 +541,29 @@ fn study_with_a_server_submits_every_variant_and_records_its_outcome() {
     assert!(
         !tmp.path().join("none").exists(),
         "nothing written without a server"
+    );
+}
+
+#[test]
+fn delete_on_a_server_where_delete_cancels_says_the_job_is_still_there() {
+    // today's in-process server: DELETE cancels, the job stays
+    let srv = Srv::start(|_| {});
+    let o = bin()
+        .args(["submit", "cases/cavity-re100.json"])
+        .args(sets(&[]))
+        .args(["--quiet", "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    let o = bin()
+        .args(["delete", &id, "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(6), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains(&format!("job {id} is still there (now ")),
+        "{}",
+        text(&o)
     );
 }

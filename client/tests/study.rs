@@ -1,29 +1,10 @@
 //! `mlemp-client study` end to end on tiny cavities (8^2 and 16^2, 20 fixed steps): the
 //! variants run as child processes; csv, json and the Pareto PNG are checked.
 
+mod support;
+
 use serde_json::{Value, json};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mlemp-client"));
-    c.current_dir(workspace());
-    c.env_remove("MLEMP_SERVER").env_remove("MLEMP_TOKEN");
-    c
-}
-
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\n--- stdout\n{}\n--- stderr\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use support::{bin, text, workspace, write_json as write};
 
 /// 2 x 2: n in {8, 16} x viscous in {grid_implicit, grid} at a fixed dt = 0.5 for 10 time
 /// units. The explicit grid Laplacian at 16^2 is beyond its stability limit (dt > h^2 / (4 nu))
@@ -44,12 +25,6 @@ fn tiny_study(mode: &str) -> Value {
             "stop.steady_tol": null
         }
     })
-}
-
-fn write(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).expect("json")).expect("write");
-    p
 }
 
 #[test]
