@@ -92,25 +92,38 @@ impl Display {
         }
     }
 
-    /// A job from a snapshot or state event: its last record (when not shown yet), then the
-    /// status when it changed, so a final state follows the final progress line.
+    /// A job from a snapshot or state event: the status when it changed and the last record
+    /// (when not shown yet); a final status comes after the record, so the plain output ends
+    /// with the final progress line and then the state.
     fn job(&mut self, job: &Job) {
         self.t_end = job.progress.t_end;
+        let last_word = job.status.is_final();
+        if !last_word {
+            self.status(job);
+        }
         if let Some(rec) = &job.last {
             self.record(rec, true);
         }
-        if self.last_status != Some(job.status) {
-            let mut text = format!("job {} {}", job.id, status_name(job.status));
-            if let Some(r) = &job.restart {
-                text.push_str(&format!(
-                    " (restarted from {} at step {})",
-                    wire_name(&r.from),
-                    r.step
-                ));
-            }
-            self.line(&text);
-            self.last_status = Some(job.status);
+        if last_word {
+            self.status(job);
         }
+    }
+
+    /// `job ID running` when the status changed.
+    fn status(&mut self, job: &Job) {
+        if self.last_status == Some(job.status) {
+            return;
+        }
+        let mut text = format!("job {} {}", job.id, status_name(job.status));
+        if let Some(r) = &job.restart {
+            text.push_str(&format!(
+                " (restarted from {} at step {})",
+                wire_name(&r.from),
+                r.step
+            ));
+        }
+        self.line(&text);
+        self.last_status = Some(job.status);
     }
 
     /// One diagnostics record: the bar's message, or a plain line at most once a second

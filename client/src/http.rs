@@ -486,3 +486,50 @@ pub fn clean(text: &str) -> String {
         .map(|c| if c.is_control() { ' ' } else { c })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backoff_doubles_from_half_a_second_honours_retry_after_and_is_capped() {
+        let b = Backoff::default();
+        let waits: Vec<f64> = (0..8).map(|k| b.delay(k, None).as_secs_f64()).collect();
+        assert_eq!(waits, [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 30.0, 30.0]);
+        assert_eq!(
+            b.delay(0, Some(Duration::from_secs(5))),
+            Duration::from_secs(5)
+        );
+        assert_eq!(b.delay(3, Some(Duration::ZERO)), Duration::ZERO);
+        assert_eq!(b.delay(0, Some(Duration::from_secs(3600))), b.max);
+        assert_eq!(b.delay(u32::MAX, None), b.max);
+    }
+
+    #[test]
+    fn problems_map_to_exit_codes_with_their_code_and_pointers() {
+        let p = r#"{"type":"urn:mlemp:problem:invalid_scene","title":"Unprocessable Entity",
+            "status":422,"detail":"the scene has 1 error(s)","code":"invalid_scene",
+            "errors":[{"pointer":"/grid/nx","message":"must be at least 2","value":0}]}"#;
+        let e = status_error(reqwest::StatusCode::UNPROCESSABLE_ENTITY, p);
+        assert_eq!(e.exit_code(), code::INVALID);
+        match e {
+            ApiError::Invalid(d, errs) => {
+                assert_eq!(d, "the scene has 1 error(s)");
+                assert_eq!(errs.len(), 1);
+                assert_eq!(errs[0].pointer, "/grid/nx");
+                assert_eq!(errs[0].value, serde_json::json!(0));
+            }
+            other => panic!("{other:?}"),
+        }
+        let busy = r#"{"type":"urn:mlemp:problem:queue_full","title":"Too Many Requests",
+            "status":429,"detail":"full","code":"queue_full"}"#;
+        let e = status_error(reqwest::StatusCode::TOO_MANY_REQUESTS, busy);
+        assert_eq!(e.message(), "429 queue_full: full");
+        assert_eq!(e.exit_code(), code::OTHER);
+        let e = status_error(reqwest::StatusCode::FORBIDDEN, "");
+        assert_eq!(e.exit_code(), code::AUTH);
+        // not a problem body: the status's reason and the text
+        let e = status_error(reqwest::StatusCode::BAD_GATEWAY, "upstream down");
+        assert_eq!(e.message(), "502 Bad Gateway: upstream down");
+    }
+}
