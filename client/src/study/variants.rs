@@ -50,9 +50,6 @@ pub fn value_text(v: &Value) -> String {
     }
 }
 
-/// Parse and check a study file's JSON. `dir` is the study file's directory (for `base`).
-///
-
 /// Value index per axis for every variant of the study (before exclusions), in order.
 pub fn combinations(study: &Study) -> Vec<Vec<usize>> {
     match study.mode {
