@@ -5,6 +5,7 @@ use crate::http::{clean, status_name};
 use mlemp_api::JobStatus;
 use std::process::ExitCode;
 
+/// Cancel job `a.id`; exit 0 whether it was running, queued or already finished.
 pub fn cancel(a: &IdArgs) -> ExitCode {
     block(&a.srv, |api| async move {
         let job = api.cancel(&a.id).await?;

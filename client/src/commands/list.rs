@@ -34,6 +34,7 @@ fn enc(q: &str) -> String {
         .collect()
 }
 
+/// Print the jobs as a table (or a JSON array).
 pub fn list(a: &ListArgs) -> ExitCode {
     block(&a.srv, |api| async move {
         let limit = a.limit.max(1);

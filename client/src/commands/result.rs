@@ -38,6 +38,7 @@ pub fn describe_result(r: &RunResult) -> String {
     clean_lines(&out)
 }
 
+/// Print a finished job's result.json (as it came with `--json`).
 pub fn result(a: &IdArgs) -> ExitCode {
     block(&a.srv, |api| async move {
         let text = api.get_text(&format!("{}/result", job_path(&a.id))).await?;

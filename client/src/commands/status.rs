@@ -1,8 +1,7 @@
 //! `mlemp-client status ID`: show one job.
 
 use super::{IdArgs, block, print_json_text};
-use crate::http::ApiError;
-use crate::http::{clean, job_path, status_name, wire_name};
+use crate::http::{ApiError, clean, job_path, status_name, wire_name};
 use crate::wire;
 use mlemp_api::Job;
 use std::process::ExitCode;
@@ -74,6 +73,7 @@ pub fn describe(job: &Job) -> String {
     out
 }
 
+/// Print job `a.id` (its JSON with `--json`).
 pub fn status(a: &IdArgs) -> ExitCode {
     block(&a.srv, |api| async move {
         let text = api.get_text(&job_path(&a.id)).await?;
