@@ -162,6 +162,10 @@ pub struct Job {
     pub last: Option<Diagnostics>,
     /// A cancel was requested and has not taken effect yet (running jobs).
     pub cancel_requested: bool,
+    /// A stored file or record of this job failed its checksum: its outputs answer 410
+    /// `corrupt_result` instead of wrong bytes.
+    #[serde(default)]
+    pub damaged: bool,
     /// How often the run was interrupted and resumed.
     pub restarts: u32,
     /// The last restart, if any.

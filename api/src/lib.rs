@@ -11,4 +11,4 @@ pub mod problem;
 
 pub use job::{Event, Job, JobLinks, JobReason, JobStatus, ProgressView, RestartFrom, RestartView};
 pub use mlemp_core::{Diagnostics, Reason, RunResult, Scene, SceneError, Status, StopCause};
-pub use problem::{FieldError, Problem};
+pub use problem::{ErrorCode, FieldError, Problem};

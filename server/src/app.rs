@@ -1,29 +1,21 @@
-//! The application: shared state, the router (API routes + auth + docs + CORS + tracing +
-//! fallback) and the OpenAPI document generated from the handlers.
+//! The application: the router (API routes + auth + docs + CORS + tracing + problem
+//! fallback) and the OpenAPI document generated from the handlers. Depends on `routes` and
+//! `state`; nothing under `routes` depends on this module.
 
-use crate::config::Config;
 use crate::error::ApiError;
-use crate::jobs::JobManager;
+pub use crate::state::AppState;
 use axum::Router;
 use axum::extract::{Request, State};
 use axum::http::{HeaderName, HeaderValue, Method, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use std::sync::Arc;
+use std::time::Duration;
+use tower_http::timeout::RequestBodyTimeoutLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::trace::TraceLayer;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::{Modify, OpenApi};
 use utoipa_swagger_ui::SwaggerUi;
-
-/// State shared by the handlers.
-#[derive(Clone)]
-pub struct AppState {
-    pub jobs: Arc<JobManager>,
-    pub cfg: Arc<Config>,
-    /// Flips to true when the server starts shutting down (websockets close with 1001).
-    pub shutdown: tokio::sync::watch::Receiver<bool>,
-}
 
 struct BearerScheme;
 
@@ -45,7 +37,7 @@ impl Modify for BearerScheme {
         description = "Submit 2D incompressible-flow scenes (MLEMP solver), stream their diagnostics, fetch fields, particles and run directories. Errors are RFC 9457 problem+json with a stable `code`.",
         license(name = "MIT OR Apache-2.0")
     ),
-    components(schemas(crate::error::Problem, crate::error::FieldError, crate::jobs::model::Event)),
+    components(schemas(crate::error::Problem, crate::error::FieldError, crate::error::ErrorCode, crate::jobs::model::Event)),
     modifiers(&BearerScheme),
     tags(
         (name = "jobs", description = "Submit, list, watch and cancel jobs"),
@@ -70,17 +62,22 @@ fn same(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
+/// The token of an `Authorization: Bearer <token>` value; the scheme is case-insensitive
+/// (RFC 9110 section 11.1).
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, rest) = value.split_once(' ')?;
+    let token = rest.trim();
+    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
+}
+
 async fn auth(State(state): State<AppState>, req: Request, next: Next) -> Response {
     if let Some(token) = &state.cfg.token {
         let ok = req
             .headers()
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
-            .and_then(|v| {
-                v.strip_prefix("Bearer ")
-                    .or_else(|| v.strip_prefix("bearer "))
-            })
-            .is_some_and(|t| same(t.trim().as_bytes(), token.as_bytes()));
+            .and_then(bearer_token)
+            .is_some_and(|t| same(t.as_bytes(), token.as_bytes()));
         if !ok {
             return ApiError::unauthorized().into_response();
         }
@@ -110,7 +107,7 @@ fn cors(origins: &[String]) -> Option<CorsLayer> {
                 header::CONTENT_TYPE,
                 HeaderName::from_static("idempotency-key"),
             ])
-            .expose_headers([header::LOCATION, header::RETRY_AFTER]),
+            .expose_headers([header::LOCATION, header::RETRY_AFTER, header::ETAG]),
     )
 }
 
@@ -127,6 +124,10 @@ pub fn router(state: AppState) -> Router {
         .merge(docs)
         .fallback(not_found)
         .with_state(state.clone())
+        .layer(RequestBodyTimeoutLayer::new(Duration::from_millis(
+            state.cfg.body_timeout_ms.max(1),
+        )))
+        .layer(middleware::from_fn(crate::extract::problem_fallback))
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {
             tracing::info_span!("request", method = %req.method(), path = %req.uri().path())
         }));

@@ -2,6 +2,43 @@
 
 use clap::Parser;
 use std::path::PathBuf;
+use std::time::Duration;
+
+/// How long finished jobs are kept (`--keep-finished`): the newest N, or those finished within
+/// an age (`7d`, `36h`, `90m`, `600s`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Retention {
+    /// Keep the newest N finished jobs.
+    Count(usize),
+    /// Keep jobs finished at most this long ago.
+    Age(Duration),
+}
+
+impl std::str::FromStr for Retention {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}`: expected a count (100) or an age (7d, 36h, 90m, 600s)");
+        if let Ok(n) = s.parse::<usize>() {
+            return Ok(Retention::Count(n));
+        }
+        let unit = s.chars().last().ok_or_else(bad)?;
+        let secs: u64 = match unit {
+            'd' => 86_400,
+            'h' => 3_600,
+            'm' => 60,
+            's' => 1,
+            _ => return Err(bad()),
+        };
+        let n: u64 = s[..s.len() - 1].parse().map_err(|_| bad())?;
+        Ok(Retention::Age(Duration::from_secs(
+            n.checked_mul(secs).ok_or_else(bad)?,
+        )))
+    }
+}
+
+/// Default `--max-cells`.
+pub const DEFAULT_MAX_CELLS: u64 = 1 << 20;
 
 /// mlemp job service.
 #[derive(Debug, Clone, Parser)]
@@ -35,8 +72,9 @@ pub struct Config {
     /// Largest accepted request body, bytes.
     #[arg(long, env = "MLEMP_MAX_BODY_BYTES", default_value_t = 1 << 20)]
     pub max_body_bytes: usize,
-    /// Largest accepted grid, cells (nx * ny).
-    #[arg(long, env = "MLEMP_MAX_CELLS", default_value_t = 1 << 20)]
+    /// Largest accepted grid, cells (nx * ny). Default: 2^20 (measured ~2.2 KiB per cell with
+    /// the default 4 particles per cell, so one job takes at most ~2.3 GiB).
+    #[arg(long, env = "MLEMP_MAX_CELLS", default_value_t = DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
     /// Largest accepted initial particle count (cells * per_cell).
     #[arg(long, env = "MLEMP_MAX_PARTICLES", default_value_t = 16 << 20)]
@@ -44,6 +82,20 @@ pub struct Config {
     /// Largest accepted `stop.max_steps`.
     #[arg(long, env = "MLEMP_MAX_STEPS", default_value_t = 10_000_000)]
     pub max_steps: u64,
+    /// Prune finished jobs (record and files): keep the newest N (`100`) or those finished
+    /// within an age (`7d`, `36h`). Default: keep every job.
+    #[arg(long, env = "MLEMP_KEEP_FINISHED")]
+    pub keep_finished: Option<Retention>,
+    /// Time a client has to send a request's headers (also the idle timeout between requests
+    /// of a kept-alive connection), ms.
+    #[arg(long, env = "MLEMP_HEADER_TIMEOUT_MS", default_value_t = 10_000)]
+    pub header_timeout_ms: u64,
+    /// Time a client has to send a request's body once its headers arrived, ms.
+    #[arg(long, env = "MLEMP_BODY_TIMEOUT_MS", default_value_t = 30_000)]
+    pub body_timeout_ms: u64,
+    /// Connections held at once; more are answered 503 `too_many_connections` and closed.
+    #[arg(long, env = "MLEMP_MAX_CONNECTIONS", default_value_t = 4096)]
+    pub max_connections: usize,
     /// Allowed CORS origins, comma-separated (`*` for any). Default: none (no CORS headers).
     #[arg(long, env = "MLEMP_CORS_ORIGINS", value_delimiter = ',')]
     pub cors_origins: Vec<String>,
@@ -64,9 +116,13 @@ impl Config {
             threads: None,
             checkpoint_every: 200,
             max_body_bytes: 1 << 20,
-            max_cells: 1 << 20,
+            max_cells: DEFAULT_MAX_CELLS,
             max_particles: 16 << 20,
             max_steps: 10_000_000,
+            keep_finished: None,
+            header_timeout_ms: 10_000,
+            body_timeout_ms: 30_000,
+            max_connections: 4096,
             cors_origins: Vec::new(),
             print_openapi: false,
         }

@@ -8,8 +8,11 @@
 pub mod app;
 pub mod config;
 pub mod error;
+pub mod extract;
 pub mod jobs;
 pub mod routes;
+pub mod serve;
+pub mod state;
 pub mod store;
 pub mod time;
 
@@ -82,14 +85,20 @@ pub async fn start_with_shutdown(
         max_queue: cfg.max_queue,
         checkpoint_every: cfg.checkpoint_every,
         panic_after_step: None,
+        keep_finished: cfg.keep_finished,
     };
+    if let Some((before, after)) = serve::raise_fd_limit()
+        && after > before
+    {
+        tracing::info!(before, after, "raised the soft open-file limit");
+    }
     let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, StartError> {
         let store: Arc<dyn store::Store> = Arc::new(store::RedbStore::open(&dir)?);
         let jobs = JobManager::open(store.clone(), job_cfg)?;
         Ok((store, jobs))
     })
     .await
-    .map_err(|e| StartError::Store(store::StoreError(e.to_string())))??;
+    .map_err(|e| StartError::Store(store::StoreError::Other(e.to_string())))??;
     drop(store);
     let listener = tokio::net::TcpListener::bind(&cfg.bind)
         .await
@@ -102,12 +111,16 @@ pub async fn start_with_shutdown(
         err,
     })?;
     let (shutdown_tx, shutdown_rx) = tokio::sync::watch::channel(false);
-    let state = app::AppState {
+    let state = state::AppState {
         jobs: jobs.clone(),
         cfg: Arc::new(cfg.clone()),
         shutdown: shutdown_rx,
     };
     let router = app::router(state);
+    let limits = serve::Limits {
+        header_timeout: std::time::Duration::from_millis(cfg.header_timeout_ms.max(1)),
+        max_connections: cfg.max_connections,
+    };
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     tracing::info!(%addr, data_dir = %cfg.data_dir().display(), workers = jobs.config().workers, threads = jobs.config().threads, "listening");
     let task = tokio::spawn(async move {
@@ -119,9 +132,7 @@ pub async fn start_with_shutdown(
             tracing::info!("shutting down: no new requests, checkpointing running jobs");
             let _ = shutdown_tx.send(true);
         };
-        let served = axum::serve(listener, router)
-            .with_graceful_shutdown(shutdown)
-            .await;
+        let served = serve::serve(listener, router, limits, shutdown).await;
         let j = jobs.clone();
         tokio::task::spawn_blocking(move || j.shutdown())
             .await

@@ -5,13 +5,14 @@
 pub mod model;
 mod worker;
 
+use crate::config::Retention;
 use crate::store::{IdempotencyEntry, Store, StoreError};
 use crate::time::now_ms;
 use mlemp_core::particles::Particles;
 use mlemp_core::{CancelToken, Diagnostics, Fields, RunResult, Scene, simulation::VERSION};
 use model::{Event, JobReason, JobRecord, JobStatus, Progress, RestartFrom, RestartInfo};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -43,6 +44,8 @@ pub struct JobConfig {
     /// every real configuration; not reachable from flags or the environment).
     #[doc(hidden)]
     pub panic_after_step: Option<u64>,
+    /// Prune finished jobs beyond this (at start and after each job finishes); None keeps all.
+    pub keep_finished: Option<Retention>,
 }
 
 /// Lock a mutex, recovering from poisoning (a panicking holder leaves consistent data here:
@@ -183,28 +186,48 @@ impl From<StoreError> for SubmitError {
     }
 }
 
-/// A checkpoint as stored: the core's full state plus the diagnostics records so far.
+/// A checkpoint as stored: the core's full state. The diagnostics records are appended beside
+/// it in batches ([`crate::store::RecordBatch`]), so a checkpoint costs the same at every step.
 #[derive(Serialize)]
 struct CheckpointRef<'a> {
     checkpoint: &'a mlemp_core::Checkpoint,
-    records: &'a [Diagnostics],
 }
 
 #[derive(Deserialize)]
 struct StoredCheckpoint {
     checkpoint: mlemp_core::Checkpoint,
+    /// Records stored inside the checkpoint by servers before record batches (read only).
+    #[serde(default)]
     records: Vec<Diagnostics>,
 }
 
 /// MessagePack with named fields (the core's scene uses internally tagged enums and skipped
 /// fields, which need a self-describing encoding; floats stay bit-exact).
 pub fn to_msgpack<T: Serialize + ?Sized>(v: &T) -> Result<Vec<u8>, StoreError> {
-    rmp_serde::to_vec_named(v).map_err(|e| StoreError(format!("encoding: {e}")))
+    rmp_serde::to_vec_named(v).map_err(|e| StoreError::Other(format!("encoding: {e}")))
 }
 
 /// Decode [`to_msgpack`] output.
 pub fn from_msgpack<T: serde::de::DeserializeOwned>(b: &[u8]) -> Result<T, StoreError> {
-    rmp_serde::from_slice(b).map_err(|e| StoreError(format!("decoding: {e}")))
+    rmp_serde::from_slice(b).map_err(|e| StoreError::Other(format!("decoding: {e}")))
+}
+
+/// What `DELETE /v1/jobs/{id}` found.
+#[derive(Debug)]
+pub enum Deleted {
+    /// The job and its files are gone.
+    Removed,
+    /// No such job.
+    NotFound,
+    /// The job is queued or running: cancel it first.
+    NotFinished(JobStatus),
+}
+
+/// Run times of the jobs finished by this process (for the queue drain estimate).
+#[derive(Debug, Default)]
+struct RunStats {
+    jobs: u64,
+    total_s: f64,
 }
 
 struct Inner {
@@ -222,6 +245,9 @@ pub struct JobManager {
     cv: Condvar,
     submit_lock: Mutex<()>,
     workers: Mutex<Vec<std::thread::JoinHandle<()>>>,
+    /// Jobs with a stored value that failed its checksum.
+    damaged: Mutex<HashSet<String>>,
+    stats: Mutex<RunStats>,
 }
 
 impl std::fmt::Debug for JobManager {
@@ -304,18 +330,21 @@ impl JobManager {
             cv: Condvar::new(),
             submit_lock: Mutex::new(()),
             workers: Mutex::new(Vec::new()),
+            damaged: Mutex::new(HashSet::new()),
+            stats: Mutex::new(RunStats::default()),
         });
+        mgr.prune()?;
         for w in 0..cfg.workers.max(1) {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(cfg.threads.max(1))
                 .thread_name(move |i| format!("mlemp-w{w}-t{i}"))
                 .build()
-                .map_err(|e| StoreError(format!("building the solver pool: {e}")))?;
+                .map_err(|e| StoreError::Other(format!("building the solver pool: {e}")))?;
             let m = mgr.clone();
             let h = std::thread::Builder::new()
                 .name(format!("mlemp-worker-{w}"))
                 .spawn(move || worker::run(m, pool))
-                .map_err(|e| StoreError(format!("starting a worker: {e}")))?;
+                .map_err(|e| StoreError::Other(format!("starting a worker: {e}")))?;
             lock(&mgr.workers).push(h);
         }
         Ok(mgr)
@@ -401,6 +430,7 @@ impl JobManager {
             run_start_step: 0,
             run_start_fraction: 0.0,
             checkpoint_progress: None,
+            damaged: false,
         };
         let entry = IdempotencyEntry {
             job_id: id.clone(),
@@ -421,6 +451,93 @@ impl JobManager {
     /// Number of queued (not running) jobs.
     pub fn queued(&self) -> usize {
         lock(&self.inner).queue.len()
+    }
+
+    /// Seconds until the queue has drained: mean run time of the jobs this process finished x
+    /// queued jobs / workers, rounded up, at least 1 (5 before any job has finished).
+    pub fn drain_estimate_s(&self) -> u64 {
+        let queued = self.queued() as f64;
+        let st = lock(&self.stats);
+        if st.jobs == 0 {
+            return 5;
+        }
+        let mean = st.total_s / st.jobs as f64;
+        (mean * queued / self.cfg.workers.max(1) as f64)
+            .ceil()
+            .max(1.0) as u64
+    }
+
+    /// Record that a stored value of job `id` failed its checksum: its record is marked
+    /// damaged where it is still readable, and the id is remembered.
+    pub fn mark_damaged(&self, id: &str) {
+        if !lock(&self.damaged).insert(id.to_string()) {
+            return;
+        }
+        tracing::error!(job = %id, "stored data failed its checksum: job marked damaged");
+        if let Ok(Some(mut j)) = self.store.get_job(id)
+            && !j.damaged
+        {
+            j.damaged = true;
+            let _ = self.store.put_job(&j);
+        }
+    }
+
+    /// True when a stored value of the job failed its checksum.
+    pub fn is_damaged(&self, id: &str) -> bool {
+        lock(&self.damaged).contains(id)
+    }
+
+    /// Remove a finished job and everything stored for it.
+    ///
+    /// # Errors
+    /// Store failures.
+    pub fn delete(&self, id: &str) -> Result<Deleted, StoreError> {
+        if let Some(l) = self.live(id) {
+            return Ok(Deleted::NotFinished(l.job().status));
+        }
+        let out = if self.store.delete_job(id)? {
+            Deleted::Removed
+        } else {
+            Deleted::NotFound
+        };
+        lock(&self.damaged).remove(id);
+        Ok(out)
+    }
+
+    /// Apply `keep_finished`: delete the finished jobs beyond the newest N, or finished longer
+    /// ago than the age.
+    ///
+    /// # Errors
+    /// Store failures.
+    pub fn prune(&self) -> Result<usize, StoreError> {
+        let Some(keep) = self.cfg.keep_finished else {
+            return Ok(0);
+        };
+        let mut done: Vec<(u64, String)> = self
+            .store
+            .list_jobs()?
+            .into_iter()
+            .filter(|j| j.status.is_final())
+            .map(|j| (j.finished_ms.unwrap_or(j.created_ms), j.id))
+            .collect();
+        // newest first (ids are time-ordered: they break ties)
+        done.sort_by(|a, b| b.cmp(a));
+        let now = now_ms();
+        let doomed: Vec<String> = match keep {
+            Retention::Count(n) => done.into_iter().skip(n).map(|(_, id)| id).collect(),
+            Retention::Age(age) => {
+                let cutoff = now.saturating_sub(age.as_millis() as u64);
+                done.into_iter()
+                    .filter(|(t, _)| *t < cutoff)
+                    .map(|(_, id)| id)
+                    .collect()
+            }
+        };
+        for id in &doomed {
+            self.store.delete_job(id)?;
+            tracing::info!(job = %id, "pruned (keep_finished)");
+        }
+        Ok(doomed.len())
     }
 
     fn live(&self, id: &str) -> Option<Arc<Live>> {
@@ -550,7 +667,7 @@ impl JobManager {
         let bytes = self
             .store
             .get_scene(id)?
-            .ok_or_else(|| StoreError(format!("scene of {id} missing")))?;
+            .ok_or_else(|| StoreError::Other(format!("scene of {id} missing")))?;
         from_msgpack(&bytes)
     }
 
@@ -614,9 +731,17 @@ impl JobManager {
         files.sort_by(|a, b| a.0.cmp(&b.0));
         self.store.finish_job(&job, &files)?;
         lock(&self.inner).live.remove(&live.id);
+        if let (Some(start), Some(end)) = (job.started_ms, job.finished_ms) {
+            let mut st = lock(&self.stats);
+            st.jobs += 1;
+            st.total_s += end.saturating_sub(start) as f64 / 1000.0;
+        }
         live.set_state(|j| *j = job.clone());
         live.snapshot_ready.notify_waiters();
         tracing::info!(job = %job.id, status = ?job.status, reason = ?job.reason, steps = job.progress.step, "job finished");
+        if let Err(e) = self.prune() {
+            tracing::warn!(error = %e, "pruning finished jobs failed");
+        }
         Ok(())
     }
 
@@ -715,6 +840,7 @@ mod tests {
             max_queue: 8,
             checkpoint_every: 0,
             panic_after_step,
+            keep_finished: None,
         };
         JobManager::open(store, cfg).unwrap()
     }
@@ -804,15 +930,16 @@ mod tests {
                 run_start_step: 0,
                 run_start_fraction: 0.0,
                 checkpoint_progress: None,
+                damaged: false,
             };
             store
                 .put_checkpoint(
                     &job,
-                    &to_msgpack(&CheckpointRef {
-                        checkpoint: &cp,
-                        records: &records,
-                    })
-                    .unwrap(),
+                    &to_msgpack(&CheckpointRef { checkpoint: &cp }).unwrap(),
+                    Some(crate::store::RecordBatch {
+                        first: 0,
+                        bytes: &to_msgpack(&records).unwrap(),
+                    }),
                 )
                 .unwrap();
             let stored: StoredCheckpoint =
@@ -822,7 +949,10 @@ mod tests {
                 to_msgpack(&stored.checkpoint).unwrap(),
                 to_msgpack(&cp).unwrap()
             );
-            assert_eq!(stored.records.len(), 3);
+            let batches = store.get_records("j1").unwrap();
+            assert_eq!(batches.len(), 1);
+            let back: Vec<Diagnostics> = from_msgpack(&batches[0].1).unwrap();
+            assert_eq!(back.len(), 3);
             let mut resumed = Simulation::restore(&stored.checkpoint).unwrap();
             resumed.run(&mut mlemp_core::NoMonitor);
             assert_eq!(resumed.clock().iteration, 40);

@@ -56,6 +56,9 @@ pub struct JobRecord {
     /// Progress at the last checkpoint (where a restart resumes).
     #[serde(default)]
     pub checkpoint_progress: Option<Progress>,
+    /// A stored value of this job failed its checksum (its outputs answer 410).
+    #[serde(default)]
+    pub damaged: bool,
 }
 
 impl JobRecord {
@@ -92,6 +95,7 @@ impl JobRecord {
             },
             last: self.last,
             cancel_requested: self.cancel_requested,
+            damaged: self.damaged,
             restarts: self.restarts,
             restart: self.restart.map(|r| RestartView {
                 from: r.from,

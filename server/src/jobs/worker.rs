@@ -50,8 +50,9 @@ struct Finished {
 
 enum Outcome {
     Finished(Box<Finished>),
-    /// Interrupted by shutdown: the checkpoint to resume from.
-    Interrupted(Vec<u8>),
+    /// Interrupted by shutdown: the checkpoint to resume from, the records not yet stored and
+    /// the index of the first of them.
+    Interrupted(Vec<u8>, Vec<u8>, u64),
     Setup(SetupError),
 }
 
@@ -60,6 +61,18 @@ struct JobMonitor<'a> {
     live: &'a Live,
     t_end: f64,
     last_checkpoint: u64,
+    /// Records of this run already appended to the store.
+    stored_records: usize,
+}
+
+/// The checkpoint bytes and the batch of records not yet stored (from `stored` on).
+fn checkpoint_parts(
+    cp: &mlemp_core::Checkpoint,
+    records: &[Diagnostics],
+    stored: usize,
+) -> Result<(Vec<u8>, Vec<u8>), crate::store::StoreError> {
+    let batch = records.get(stored..).unwrap_or(&[]);
+    Ok((to_msgpack(&CheckpointRef { checkpoint: cp })?, to_msgpack(batch)?))
 }
 
 impl JobMonitor<'_> {
@@ -72,17 +85,25 @@ impl JobMonitor<'_> {
             t_end: self.t_end,
             fraction: sim.progress(),
         };
-        let (bytes, job) = {
+        let (parts, job, n) = {
             let mut st = lock(&self.live.state);
             st.job.checkpoint_progress = Some(progress);
-            let bytes = to_msgpack(&CheckpointRef {
-                checkpoint: &cp,
-                records: &st.records,
-            });
-            (bytes, st.job.clone())
+            let parts = checkpoint_parts(&cp, &st.records, self.stored_records);
+            (parts, st.job.clone(), st.records.len())
         };
-        match bytes.and_then(|b| self.mgr.store.put_checkpoint(&job, &b)) {
-            Ok(()) => tracing::debug!(step = clock.iteration, "checkpoint written"),
+        let first = self.stored_records as u64;
+        let written = parts.and_then(|(c, r)| {
+            self.mgr.store.put_checkpoint(
+                &job,
+                &c,
+                Some(crate::store::RecordBatch { first, bytes: &r }),
+            )
+        });
+        match written {
+            Ok(()) => {
+                self.stored_records = n;
+                tracing::debug!(step = clock.iteration, "checkpoint written");
+            }
             Err(e) => tracing::warn!(error = %e, "checkpoint failed (the job goes on)"),
         }
         self.last_checkpoint = clock.iteration;
@@ -166,10 +187,19 @@ fn run_job(
             },
         )
     });
-    let (records, checkpoint) = match stored {
+    let (mut records, checkpoint) = match stored {
         Some(s) => (s.records, Some(s.checkpoint)),
         None => (Vec::new(), None),
     };
+    if checkpoint.is_some() {
+        for (first, bytes) in mgr.store.get_records(&live.id)? {
+            // batches follow one another; one that overlaps (a legacy checkpoint) is skipped
+            if first as usize == records.len() {
+                records.extend(from_msgpack::<Vec<Diagnostics>>(&bytes)?);
+            }
+        }
+    }
+    let stored_records = records.len();
     lock(&live.state).records = records;
     let job = live.set_state(|j| {
         j.status = JobStatus::Running;
@@ -197,6 +227,7 @@ fn run_job(
                 live,
                 t_end,
                 last_checkpoint: start_step,
+                stored_records,
             };
             let summary = sim.run(&mut mon);
             let user_cancel = live.cancel.is_cancelled();
@@ -206,11 +237,8 @@ fn run_job(
             {
                 let cp = sim.checkpoint();
                 let st = lock(&live.state);
-                return match to_msgpack(&CheckpointRef {
-                    checkpoint: &cp,
-                    records: &st.records,
-                }) {
-                    Ok(b) => Outcome::Interrupted(b),
+                return match checkpoint_parts(&cp, &st.records, mon.stored_records) {
+                    Ok((c, r)) => Outcome::Interrupted(c, r, mon.stored_records as u64),
                     Err(e) => Outcome::Setup(SetupError::Checkpoint(e.to_string())),
                 };
             }
@@ -250,10 +278,17 @@ fn run_job(
                 Some((&fields, &particles)),
             )
         }
-        Ok(Outcome::Interrupted(bytes)) => {
+        Ok(Outcome::Interrupted(bytes, batch, first)) => {
             let mut job = job;
             job.checkpoint_progress = Some(job.progress);
-            mgr.store.put_checkpoint(&job, &bytes)?;
+            mgr.store.put_checkpoint(
+                &job,
+                &bytes,
+                Some(crate::store::RecordBatch {
+                    first,
+                    bytes: &batch,
+                }),
+            )?;
             lock(&mgr.inner).live.remove(&live.id);
             tracing::info!(
                 step = job.progress.step,

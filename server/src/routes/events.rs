@@ -3,7 +3,7 @@
 //! ring gets a fresh snapshot (`resync: true`) instead of unbounded buffering; the final state
 //! event is always sent, then the server closes the socket with code 1000.
 
-use crate::app::AppState;
+use crate::state::AppState;
 use crate::error::{ApiError, ApiResult, Problem};
 use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
@@ -45,7 +45,7 @@ pub async fn events(
     let ws = ws.map_err(|e| {
         ApiError::new(
             StatusCode::UPGRADE_REQUIRED,
-            "websocket_required",
+            crate::error::ErrorCode::WebsocketRequired,
             e.body_text(),
         )
     })?;

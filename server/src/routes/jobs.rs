@@ -1,15 +1,15 @@
 //! `/v1/jobs`: submit (202 + Location, Idempotency-Key), list (status filter, cursor
-//! pagination), get, cancel (DELETE, idempotent).
+//! pagination), get, cancel (`POST .../cancel`, idempotent), delete (finished jobs only).
 
-use crate::app::AppState;
-use crate::error::{ApiError, ApiResult, FieldError, Problem};
-use crate::jobs::SubmitError;
+use crate::state::AppState;
+use crate::error::{ApiError, ApiResult, ErrorCode, FieldError, Problem};
+use crate::extract::{ApiPath, ApiQuery};
+use crate::jobs::{Deleted, SubmitError};
 use crate::jobs::model::{Job, JobStatus};
 use crate::time::now_ms;
 use axum::Json;
 use axum::body::Body;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use futures_util::StreamExt;
@@ -122,14 +122,14 @@ pub async fn submit(
     {
         return Err(ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
+            ErrorCode::UnsupportedMediaType,
             "the body must be application/json",
         ));
     }
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
-            "body_too_large",
+            ErrorCode::BodyTooLarge,
             format!("the body exceeds {limit} bytes"),
         )
     };
@@ -145,7 +145,10 @@ pub async fn submit(
     let mut bytes = Vec::new();
     while let Some(chunk) = stream.next().await {
         let chunk = chunk.map_err(|_| {
-            ApiError::bad_request("body_unreadable", "the request body could not be read")
+            ApiError::bad_request(
+                ErrorCode::BodyUnreadable,
+                "the request body could not be read in time",
+            )
         })?;
         if bytes.len() + chunk.len() > limit {
             drain(stream, limit).await;
@@ -156,37 +159,48 @@ pub async fn submit(
     let key = match headers.get("idempotency-key") {
         None => None,
         Some(v) => match v.to_str() {
-            Ok(s) if !s.is_empty() && s.len() <= 256 => Some(s.to_string()),
+            Ok(s) if (1..=256).contains(&s.len()) && s.bytes().all(|b| b.is_ascii_graphic()) => {
+                Some(s.to_string())
+            }
             _ => {
                 return Err(ApiError::bad_request(
-                    "invalid_idempotency_key",
+                    ErrorCode::InvalidIdempotencyKey,
                     "Idempotency-Key must be 1-256 visible ASCII characters",
                 ));
             }
         },
     };
-    let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| {
-        let mut err =
-            ApiError::bad_request("malformed_json", format!("the body is not valid JSON: {e}"));
-        err.errors = vec![FieldError {
-            pointer: "/".into(),
-            message: e.to_string(),
-            value: serde_json::Value::Null,
-        }];
-        err
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        ApiError::bad_request(
+            ErrorCode::MalformedJson,
+            format!("the body is not UTF-8: {e}"),
+        )
     })?;
-    let scene = Scene::from_value(&value).map_err(|errs| {
-        ApiError::invalid_scene(errs.into_iter().map(FieldError::from).collect())
+    // the raw text goes to the core's gate (it sees duplicate keys and NaN literals); a body
+    // that is not even JSON syntax is a 400 carrying the gate's errors
+    let scene = Scene::from_json(text).map_err(|errs| {
+        let errors: Vec<FieldError> = errs.into_iter().map(FieldError::from).collect();
+        if serde_json::from_str::<serde::de::IgnoredAny>(text).is_err() {
+            let mut e = ApiError::bad_request(
+                ErrorCode::MalformedJson,
+                "the body is not valid JSON (see errors)",
+            );
+            e.errors = errors;
+            e
+        } else {
+            ApiError::invalid_scene(errors)
+        }
     })?;
     let limits = check_limits(&state, &scene);
     if !limits.is_empty() {
         let mut e = ApiError::invalid_scene(limits);
-        e.code = "scene_too_large";
+        e.code = ErrorCode::SceneTooLarge;
         e.detail = "the scene exceeds this server's size limits".into();
         return Err(e);
     }
     let jobs = state.jobs.clone();
-    let res = tokio::task::spawn_blocking(move || jobs.submit(&scene, &bytes, key.as_deref()))
+    let body = bytes;
+    let res = tokio::task::spawn_blocking(move || jobs.submit(&scene, &body, key.as_deref()))
         .await
         .map_err(ApiError::internal)?;
     match res {
@@ -194,20 +208,20 @@ pub async fn submit(
         Err(SubmitError::QueueFull { queued }) => {
             let mut e = ApiError::new(
                 StatusCode::TOO_MANY_REQUESTS,
-                "queue_full",
+                ErrorCode::QueueFull,
                 format!("{queued} jobs are queued (the limit); retry later"),
             );
-            e.retry_after = Some(5);
+            e.retry_after = Some(state.jobs.drain_estimate_s());
             Err(e)
         }
         Err(SubmitError::KeyReused { job_id }) => Err(ApiError::conflict(
-            "idempotency_key_reused",
+            ErrorCode::IdempotencyKeyReused,
             format!("this Idempotency-Key was used for job {job_id} with a different body"),
         )),
         Err(SubmitError::ShuttingDown) => {
             let mut e = ApiError::new(
                 StatusCode::SERVICE_UNAVAILABLE,
-                "shutting_down",
+                ErrorCode::ShuttingDown,
                 "the server is shutting down",
             );
             e.retry_after = Some(5);
@@ -237,10 +251,6 @@ pub struct JobPage {
     pub next: Option<String>,
 }
 
-pub(crate) fn query_error(e: QueryRejection) -> ApiError {
-    ApiError::bad_request("invalid_query", e.body_text())
-}
-
 /// List jobs, newest first.
 #[utoipa::path(
     get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
@@ -252,14 +262,13 @@ pub(crate) fn query_error(e: QueryRejection) -> ApiError {
 )]
 pub async fn list(
     State(state): State<AppState>,
-    q: Result<Query<ListQuery>, QueryRejection>,
+    ApiQuery(q): ApiQuery<ListQuery>,
 ) -> ApiResult<Json<JobPage>> {
-    let Query(q) = q.map_err(query_error)?;
     let status = match q.status.as_deref() {
         None | Some("") => None,
         Some(s) => Some(JobStatus::parse(s).ok_or_else(|| {
             ApiError::bad_request(
-                "invalid_query",
+                ErrorCode::InvalidQuery,
                 format!("unknown status `{s}` (queued | running | succeeded | failed | cancelled)"),
             )
         })?),
@@ -267,7 +276,7 @@ pub async fn list(
     let limit = q.limit.unwrap_or(50);
     if !(1..=500).contains(&limit) {
         return Err(ApiError::bad_request(
-            "invalid_query",
+            ErrorCode::InvalidQuery,
             "limit must be 1-500",
         ));
     }
@@ -307,7 +316,7 @@ pub async fn list(
 )]
 pub async fn get_job(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
 ) -> ApiResult<Json<Job>> {
     let jobs = state.jobs.clone();
     let job = tokio::task::spawn_blocking(move || jobs.get(&id))
@@ -322,7 +331,7 @@ pub async fn get_job(
 /// Idempotent. A queued job is cancelled at once; a running job stops before its next step
 /// (202, `cancel_requested: true` until it has); a finished job is left as it is (200).
 #[utoipa::path(
-    delete, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+    post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, description = "Cancelled, or already finished", body = Job),
         (status = 202, description = "Cancellation requested (running job)", body = Job),
@@ -330,7 +339,10 @@ pub async fn get_job(
     ),
     security(("bearer" = []))
 )]
-pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+pub async fn cancel(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Response> {
     let jobs = state.jobs.clone();
     let job = tokio::task::spawn_blocking(move || jobs.cancel(&id))
         .await
@@ -342,4 +354,42 @@ pub async fn cancel(State(state): State<AppState>, Path(id): Path<String>) -> Ap
         StatusCode::OK
     };
     Ok((code, Json(job.view(now_ms()))).into_response())
+}
+
+/// Delete a finished job and everything stored for it (record, scene, files).
+///
+/// A queued or running job is refused with 409 `job_not_finished`: cancel it first
+/// (`POST /v1/jobs/{id}/cancel`). Before this release `DELETE` cancelled; that behaviour is
+/// gone, not deprecated.
+#[utoipa::path(
+    delete, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Queued or running: cancel it first", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = []))
+)]
+pub async fn delete(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<StatusCode> {
+    let jobs = state.jobs.clone();
+    let out = tokio::task::spawn_blocking(move || jobs.delete(&id))
+        .await
+        .map_err(ApiError::internal)??;
+    match out {
+        Deleted::Removed => Ok(StatusCode::NO_CONTENT),
+        Deleted::NotFound => Err(ApiError::not_found("job")),
+        Deleted::NotFinished(s) => Err(ApiError::conflict(
+            ErrorCode::JobNotFinished,
+            format!(
+                "the job is {}: cancel it first (POST /v1/jobs/{{id}}/cancel)",
+                serde_json::to_value(s)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default()
+            ),
+        )),
+    }
 }

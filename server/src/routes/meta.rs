@@ -1,6 +1,6 @@
 //! `/healthz` (public) and `/v1/version`.
 
-use crate::app::AppState;
+use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
 use serde::Serialize;

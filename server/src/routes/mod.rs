@@ -6,7 +6,8 @@ pub mod jobs;
 pub mod meta;
 pub mod outputs;
 
-use crate::app::AppState;
+use crate::state::AppState;
+use axum::middleware;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
@@ -14,15 +15,23 @@ use utoipa_axum::routes;
 pub fn protected() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(jobs::submit, jobs::list))
-        .routes(routes!(jobs::get_job, jobs::cancel))
+        .routes(routes!(jobs::get_job, jobs::delete))
+        .routes(routes!(jobs::cancel))
         .routes(routes!(events::events))
+        .routes(routes!(meta::version))
+        .merge(outputs())
+}
+
+/// The output routes: stored bytes with an `ETag` and `If-None-Match` -> 304.
+fn outputs() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
         .routes(routes!(outputs::fields))
         .routes(routes!(outputs::particles))
         .routes(routes!(outputs::result))
         .routes(routes!(outputs::probes))
         .routes(routes!(outputs::files))
         .routes(routes!(outputs::file))
-        .routes(routes!(meta::version))
+        .route_layer(middleware::from_fn(outputs::etag))
 }
 
 /// Routes open to everyone (health; the docs are added in `app`).

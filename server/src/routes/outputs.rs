@@ -3,12 +3,13 @@
 //! (byte-identical to a local run directory); running jobs from a snapshot taken after the
 //! next step.
 
-use crate::app::AppState;
-use crate::error::{ApiError, ApiResult, Problem};
+use crate::state::AppState;
+use crate::error::{ApiError, ApiResult, ErrorCode, Problem};
+use crate::extract::{ApiPath, ApiQuery};
 use crate::jobs::{FIELDS_BIN, FieldSource, FieldsError, PARTICLES_BIN, from_msgpack};
-use crate::routes::jobs::query_error;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Path, Query, State};
+use crate::store::StoreError;
+use axum::extract::{Request, State};
+use axum::middleware::Next;
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use mlemp_core::fields::FIELD_NAMES;
@@ -52,25 +53,94 @@ async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> 
         .map_err(ApiError::internal)
 }
 
+/// A store error for job `id`: a failed checksum marks the job damaged (410 `corrupt_result`).
+fn store_error(state: &AppState, id: &str, e: StoreError) -> ApiError {
+    if matches!(e, StoreError::Corrupt(_)) {
+        state.jobs.mark_damaged(id);
+    }
+    ApiError::from(e)
+}
+
+/// A damaged job answers 410 for every stored output, even those whose own bytes still pass.
+fn refuse_damaged(state: &AppState, id: &str) -> ApiResult<()> {
+    if state.jobs.is_damaged(id) {
+        return Err(ApiError::corrupt("a stored value of this job"));
+    }
+    Ok(())
+}
+
 async fn stored_file(state: &AppState, id: &str, name: &'static str) -> ApiResult<Option<Vec<u8>>> {
+    refuse_damaged(state, id)?;
     let store = state.jobs.store().clone();
-    let id = id.to_string();
-    Ok(blocking(move || store.get_file(&id, name)).await??)
+    let jid = id.to_string();
+    blocking(move || store.get_file(&jid, name))
+        .await?
+        .map_err(|e| store_error(state, id, e))
+}
+
+/// Decode a stored MessagePack file; undecodable bytes that passed the checksum are a bug,
+/// but are still refused as corrupt rather than served.
+async fn decode<T: serde::de::DeserializeOwned + Send + 'static>(
+    state: &AppState,
+    id: &str,
+    b: Vec<u8>,
+) -> ApiResult<T> {
+    blocking(move || from_msgpack::<T>(&b))
+        .await?
+        .map_err(|e| store_error(state, id, StoreError::Corrupt(e.to_string())))
+}
+
+/// Middleware for the output routes: a strong `ETag` (the quoted SHA-256 of the body) on every
+/// 200, and 304 when `If-None-Match` lists it (or is `*`).
+pub async fn etag(req: Request, next: Next) -> Response {
+    let inm = req
+        .headers()
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
+    let resp = next.run(req).await;
+    if resp.status() != StatusCode::OK {
+        return resp;
+    }
+    let (mut parts, body) = resp.into_parts();
+    let Ok(bytes) = axum::body::to_bytes(body, usize::MAX).await else {
+        return ApiError::internal("buffering a response body").into_response();
+    };
+    let tag = format!("\"{}\"", crate::store::sha256_hex(&bytes));
+    let matched = inm.is_some_and(|v| {
+        v.split(',')
+            .map(str::trim)
+            .any(|t| t == "*" || t == tag || t.strip_prefix("W/") == Some(tag.as_str()))
+    });
+    if let Ok(v) = HeaderValue::from_str(&tag) {
+        parts.headers.insert(header::ETAG, v);
+    }
+    if matched {
+        let mut r = StatusCode::NOT_MODIFIED.into_response();
+        for h in [header::ETAG, header::CONTENT_TYPE, header::CONTENT_DISPOSITION] {
+            if let Some(v) = parts.headers.get(&h) {
+                r.headers_mut().insert(h, v.clone());
+            }
+        }
+        return r;
+    }
+    Response::from_parts(parts, axum::body::Body::from(bytes))
 }
 
 fn fields_error(e: FieldsError) -> ApiError {
     match e {
         FieldsError::NotFound => ApiError::not_found("job"),
-        FieldsError::NotStarted => {
-            ApiError::conflict("not_started", "the job has not started yet: no fields")
-        }
-        FieldsError::Store(e) => ApiError::internal(e),
+        FieldsError::NotStarted => ApiError::conflict(
+            ErrorCode::NotStarted,
+            "the job has not started yet: no fields",
+        ),
+        FieldsError::Store(e) => ApiError::from(e),
     }
 }
 
 fn no_output() -> ApiError {
     ApiError::conflict(
-        "no_output",
+        ErrorCode::NoOutput,
         "the job ended without output fields (see its result)",
     )
 }
@@ -109,17 +179,16 @@ pub struct FieldsQuery {
 )]
 pub async fn fields(
     State(state): State<AppState>,
-    Path(id): Path<String>,
-    q: Result<Query<FieldsQuery>, QueryRejection>,
+    ApiPath(id): ApiPath<String>,
+    ApiQuery(q): ApiQuery<FieldsQuery>,
 ) -> ApiResult<Response> {
-    let Query(q) = q.map_err(query_error)?;
     let fmt = fmt_static(q.format.as_deref().unwrap_or("json"));
     if q.format
         .as_deref()
         .is_some_and(|f| !["json", "npy", "vtk"].contains(&f))
     {
         return Err(ApiError::bad_request(
-            "invalid_format",
+            ErrorCode::InvalidFormat,
             "format must be json, npy or vtk",
         ));
     }
@@ -132,7 +201,7 @@ pub async fn fields(
                 .find(|f| *f == n)
                 .ok_or_else(|| {
                     ApiError::bad_request(
-                        "invalid_field",
+                        ErrorCode::InvalidField,
                         format!("unknown field `{n}` (u | v | p | speed | vorticity)"),
                     )
                 })?,
@@ -140,7 +209,7 @@ pub async fn fields(
     };
     if fmt == "npy" && name.is_none() {
         return Err(ApiError::bad_request(
-            "missing_field",
+            ErrorCode::MissingField,
             "format=npy needs name=u|v|p|speed|vorticity",
         ));
     }
@@ -164,7 +233,7 @@ pub async fn fields(
             let b = stored_file(&state, &id, FIELDS_BIN)
                 .await?
                 .ok_or_else(no_output)?;
-            Arc::new(blocking(move || from_msgpack::<Fields>(&b)).await??)
+            Arc::new(decode::<Fields>(&state, &id, b).await?)
         }
     };
     blocking(move || encode_fields(&fields, fmt, name)).await?
@@ -182,7 +251,9 @@ fn encode_fields(f: &Fields, fmt: &'static str, name: Option<&'static str>) -> A
     match (fmt, name) {
         ("npy", Some(n)) => {
             let b = format::field_npy(f, n)
-                .ok_or_else(|| ApiError::bad_request("invalid_field", format!("no field `{n}`")))?;
+                .ok_or_else(|| {
+                    ApiError::bad_request(ErrorCode::InvalidField, format!("no field `{n}`"))
+                })?;
             Ok(bytes(CT_NPY, Some(&format!("{n}.npy")), b))
         }
         ("vtk", n) => {
@@ -230,17 +301,16 @@ pub struct ParticlesQuery {
 )]
 pub async fn particles(
     State(state): State<AppState>,
-    Path(id): Path<String>,
-    q: Result<Query<ParticlesQuery>, QueryRejection>,
+    ApiPath(id): ApiPath<String>,
+    ApiQuery(q): ApiQuery<ParticlesQuery>,
 ) -> ApiResult<Response> {
-    let Query(q) = q.map_err(query_error)?;
     let fmt = fmt_static(q.format.as_deref().unwrap_or("json"));
     if q.format
         .as_deref()
         .is_some_and(|f| f != "json" && f != "npy")
     {
         return Err(ApiError::bad_request(
-            "invalid_format",
+            ErrorCode::InvalidFormat,
             "format must be json or npy",
         ));
     }
@@ -251,7 +321,7 @@ pub async fn particles(
             let b = stored_file(&state, &id, PARTICLES_BIN)
                 .await?
                 .ok_or_else(no_output)?;
-            Arc::new(blocking(move || from_msgpack::<Particles>(&b)).await??)
+            Arc::new(decode::<Particles>(&state, &id, b).await?)
         }
     };
     blocking(move || {
@@ -276,11 +346,12 @@ async fn finished_file(state: &AppState, id: &str, name: &'static str) -> ApiRes
     let jobs = state.jobs.clone();
     let jid = id.to_string();
     let job = blocking(move || jobs.get(&jid))
-        .await??
+        .await?
+        .map_err(|e| store_error(state, id, e))?
         .ok_or_else(|| ApiError::not_found("job"))?;
     if !job.status.is_final() {
         return Err(ApiError::conflict(
-            "not_finished",
+            ErrorCode::JobNotFinished,
             "the job has not finished yet",
         ));
     }
@@ -299,7 +370,10 @@ async fn finished_file(state: &AppState, id: &str, name: &'static str) -> ApiRes
     ),
     security(("bearer" = []))
 )]
-pub async fn result(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+pub async fn result(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Response> {
     Ok(bytes(
         CT_JSON,
         None,
@@ -317,9 +391,13 @@ pub async fn result(State(state): State<AppState>, Path(id): Path<String>) -> Ap
     ),
     security(("bearer" = []))
 )]
-pub async fn probes(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+pub async fn probes(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Response> {
     let b = finished_file(&state, &id, "result.json").await?;
-    let v: serde_json::Value = serde_json::from_slice(&b).map_err(ApiError::internal)?;
+    let v: serde_json::Value = serde_json::from_slice(&b)
+        .map_err(|e| store_error(&state, &id, StoreError::Corrupt(e.to_string())))?;
     let probes = v
         .get("probes")
         .cloned()
@@ -350,11 +428,14 @@ pub struct FileList {
 )]
 pub async fn files(
     State(state): State<AppState>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
 ) -> ApiResult<axum::Json<FileList>> {
+    refuse_damaged(&state, &id)?;
     let jobs = state.jobs.clone();
+    let jid = id.clone();
     let names = blocking(
         move || -> Result<Option<Vec<String>>, crate::store::StoreError> {
+            let id = jid;
             let Some(job) = jobs.get(&id)? else {
                 return Ok(None);
             };
@@ -371,7 +452,8 @@ pub async fn files(
             ))
         },
     )
-    .await??
+    .await?
+    .map_err(|e| store_error(&state, &id, e))?
     .ok_or_else(|| ApiError::not_found("job"))?;
     Ok(axum::Json(FileList { files: names }))
 }
@@ -390,7 +472,7 @@ pub async fn files(
 )]
 pub async fn file(
     State(state): State<AppState>,
-    Path((id, name)): Path<(String, String)>,
+    ApiPath((id, name)): ApiPath<(String, String)>,
 ) -> ApiResult<Response> {
     let Some(n) = output::RUN_FILES.iter().copied().find(|f| *f == name) else {
         return Err(ApiError::not_found("file"));

@@ -2,19 +2,29 @@
 //! networked store can be added as another implementation).
 //!
 //! Owns: job records (JSON), submitted scenes and checkpoints (MessagePack, bit-exact floats),
-//! the run-directory files of finished jobs, and the idempotency-key index. Knows nothing about
-//! HTTP or the job runtime.
+//! the diagnostics records of running jobs (appended in batches at each checkpoint), the
+//! run-directory files of finished jobs, and the idempotency-key index. Every stored value
+//! carries a checksum ([`checksum`]) verified on every read: a mismatch is
+//! [`StoreError::Corrupt`], never wrong bytes. Knows nothing about HTTP or the job runtime.
 
+mod checksum;
 mod redb_store;
 
+pub use checksum::{Sealed, sha256_hex};
 pub use redb_store::RedbStore;
 
 use crate::jobs::model::JobRecord;
 
 /// A storage failure (logged by the caller; never echoed to HTTP clients).
 #[derive(Debug, thiserror::Error)]
-#[error("store: {0}")]
-pub struct StoreError(pub String);
+pub enum StoreError {
+    /// A stored value failed its checksum (or cannot be decoded): names the value.
+    #[error("store: {0} is corrupt (checksum mismatch)")]
+    Corrupt(String),
+    /// Any other failure (I/O, the database, encoding).
+    #[error("store: {0}")]
+    Other(String),
+}
 
 /// Result alias for store operations.
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -25,6 +35,14 @@ pub struct IdempotencyEntry {
     pub job_id: String,
     /// FNV-1a 64 of the request body.
     pub body_hash: u64,
+}
+
+/// A batch of diagnostics records appended with a checkpoint: `first` is the index (from 0)
+/// of its first record in the job's run, `bytes` the encoded records.
+#[derive(Debug, Clone, Copy)]
+pub struct RecordBatch<'a> {
+    pub first: u64,
+    pub bytes: &'a [u8],
 }
 
 /// Durable job storage. Every method is one atomic transaction.
@@ -40,20 +58,36 @@ pub trait Store: Send + Sync + 'static {
     fn put_job(&self, job: &JobRecord) -> StoreResult<()>;
     /// One job record.
     fn get_job(&self, id: &str) -> StoreResult<Option<JobRecord>>;
-    /// All job records in id (= creation) order.
+    /// All readable job records in id (= creation) order; a record that fails its checksum
+    /// is logged and left out (its `get_job` answers [`StoreError::Corrupt`]).
     fn list_jobs(&self) -> StoreResult<Vec<JobRecord>>;
     /// The submitted scene (MessagePack of `mlemp_core::Scene`).
     fn get_scene(&self, id: &str) -> StoreResult<Option<Vec<u8>>>;
-    /// Finish a job: store its files and final record and drop its checkpoint, atomically.
+    /// Finish a job: store its files and final record, drop its checkpoint and record
+    /// batches, atomically.
     fn finish_job(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> StoreResult<()>;
     /// One stored file of a job.
     fn get_file(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>>;
     /// Names of a job's stored files.
     fn list_files(&self, id: &str) -> StoreResult<Vec<String>>;
-    /// Replace a job's checkpoint and record together.
-    fn put_checkpoint(&self, job: &JobRecord, checkpoint: &[u8]) -> StoreResult<()>;
+    /// Replace a job's checkpoint and record, and append the records produced since the
+    /// previous checkpoint, together (bytes written grow linearly with the steps).
+    fn put_checkpoint(
+        &self,
+        job: &JobRecord,
+        checkpoint: &[u8],
+        records: Option<RecordBatch<'_>>,
+    ) -> StoreResult<()>;
     /// A job's last checkpoint.
     fn get_checkpoint(&self, id: &str) -> StoreResult<Option<Vec<u8>>>;
+    /// A job's appended record batches, in order: (first index, bytes).
+    fn get_records(&self, id: &str) -> StoreResult<Vec<(u64, Vec<u8>)>>;
     /// Look up an idempotency key.
     fn get_idempotency(&self, key: &str) -> StoreResult<Option<IdempotencyEntry>>;
+    /// Remove a job and everything stored for it (record, scene, files, checkpoint, records,
+    /// idempotency key); false when there was no such job.
+    fn delete_job(&self, id: &str) -> StoreResult<bool>;
+    /// Payload bytes handed to the store since it was opened (what the writes cost; for
+    /// tests and the bench).
+    fn bytes_written(&self) -> u64;
 }
