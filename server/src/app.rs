@@ -14,6 +14,10 @@ use tower_http::timeout::RequestBodyTimeoutLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::trace::TraceLayer;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::openapi::content::ContentBuilder;
+use utoipa::openapi::response::{Response as ApiResponse, ResponseBuilder};
+use utoipa::openapi::schema::{Schema, SchemaType, Type};
+use utoipa::openapi::{Ref, RefOr};
 use utoipa::{Modify, OpenApi};
 use utoipa_swagger_ui::SwaggerUi;
 
@@ -54,7 +58,72 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
     api.merge(crate::routes::protected().into_openapi());
     // keep the version stable across crate bumps only through the package version
     api.info.version = env!("CARGO_PKG_VERSION").into();
+    describe_what_is_sent(&mut api);
     api
+}
+
+/// A problem+json response object.
+fn problem_response(description: &str) -> RefOr<ApiResponse> {
+    RefOr::T(
+        ResponseBuilder::new()
+            .description(description)
+            .content(
+                "application/problem+json",
+                ContentBuilder::new()
+                    .schema(Some(Ref::from_schema_name("Problem")))
+                    .build(),
+            )
+            .build(),
+    )
+}
+
+/// The answers every handler can give without writing them in its own `responses`: 401 on
+/// the protected operations, 400 `invalid_path` where the path has parameters, 410
+/// `corrupt_result` on stored outputs; and diagnostics numbers declared nullable (a NaN or
+/// infinite value is sent as null).
+fn describe_what_is_sent(api: &mut utoipa::openapi::OpenApi) {
+    for (path, item) in api.paths.paths.iter_mut() {
+        let stored = path.starts_with("/v1/jobs/{id}") && !path.ends_with("/events");
+        let ops = [
+            (false, item.post.as_mut()),
+            (false, item.delete.as_mut()),
+            (stored, item.get.as_mut()),
+        ];
+        for (is_stored_get, op) in ops {
+            let Some(op) = op else { continue };
+            let r = &mut op.responses.responses;
+            if op.security.is_some() {
+                r.entry("401".into()).or_insert_with(|| {
+                    problem_response("Missing or wrong bearer token (`unauthorized`)")
+                });
+            }
+            if path.contains('{') {
+                r.entry("400".into()).or_insert_with(|| {
+                    problem_response("A path parameter is not valid (`invalid_path`)")
+                });
+            }
+            if is_stored_get {
+                r.entry("410".into()).or_insert_with(|| {
+                    problem_response(
+                        "A stored value of the job failed its checksum (`corrupt_result`)",
+                    )
+                });
+            }
+        }
+    }
+    let diag = api
+        .components
+        .as_mut()
+        .and_then(|c| c.schemas.get_mut("Diagnostics"));
+    if let Some(RefOr::T(Schema::Object(obj))) = diag {
+        for prop in obj.properties.values_mut() {
+            if let RefOr::T(Schema::Object(p)) = prop
+                && p.schema_type == SchemaType::Type(Type::Number)
+            {
+                p.schema_type = SchemaType::from_iter([Type::Number, Type::Null]);
+            }
+        }
+    }
 }
 
 /// Constant-time comparison of two byte strings.

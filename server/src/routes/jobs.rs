@@ -99,7 +99,7 @@ fn accepted(job: Job, replayed: bool) -> Response {
 #[utoipa::path(
     post, path = "/v1/jobs", tag = "jobs",
     request_body(content = Object, content_type = "application/json", description = "A scene (see cases/*.json)"),
-    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: same key + same body -> same job")),
+    params(("Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 256, pattern = "^[\\x21-\\x7E]{1,256}$", description = "Makes retries safe: same key + same body -> same job. 1-256 visible ASCII characters")),
     responses(
         (status = 202, description = "Queued", body = Job, headers(("Location" = String, description = "The job's URL"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -236,8 +236,10 @@ pub async fn submit(
 #[into_params(parameter_in = Query)]
 pub struct ListQuery {
     /// Only jobs with this status (queued | running | succeeded | failed | cancelled).
+    #[param(value_type = Option<JobStatus>)]
     pub status: Option<String>,
     /// Page size, 1-500. Default: 50.
+    #[param(minimum = 1, maximum = 500)]
     pub limit: Option<usize>,
     /// Continue after this job id (from `next`).
     pub cursor: Option<String>,

@@ -145,14 +145,57 @@ fn no_output() -> ApiError {
     )
 }
 
+/// Encodings of the fields route.
+#[derive(Debug, utoipa::ToSchema)]
+#[schema(rename_all = "snake_case")]
+#[allow(dead_code)]
+pub enum FieldFormat {
+    /// `{grid, t, step, averaged, fields}` JSON.
+    Json,
+    /// One field, NumPy .npy (needs `name`).
+    Npy,
+    /// Legacy VTK STRUCTURED_POINTS.
+    Vtk,
+}
+
+/// Encodings of the particles route.
+#[derive(Debug, utoipa::ToSchema)]
+#[schema(rename_all = "snake_case")]
+#[allow(dead_code)]
+pub enum ParticleFormat {
+    /// `{x, y, u, v}` JSON.
+    Json,
+    /// NumPy .npy, N x 4.
+    Npy,
+}
+
+/// Field names (`mlemp_core::fields::FIELD_NAMES`).
+#[derive(Debug, utoipa::ToSchema)]
+#[schema(rename_all = "snake_case")]
+#[allow(dead_code)]
+pub enum FieldName {
+    /// x velocity, L/T.
+    U,
+    /// y velocity, L/T.
+    V,
+    /// Pressure.
+    P,
+    /// |u|, L/T.
+    Speed,
+    /// dv/dx - du/dy, 1/T.
+    Vorticity,
+}
+
 /// Query of the fields route.
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct FieldsQuery {
     /// json | npy | vtk. Default: json.
+    #[param(value_type = Option<FieldFormat>)]
     pub format: Option<String>,
     /// u | v | p | speed | vorticity: required for npy; for json and vtk it selects one field
     /// (default: all).
+    #[param(value_type = Option<FieldName>)]
     pub name: Option<String>,
 }
 
@@ -284,6 +327,7 @@ fn encode_fields(f: &Fields, fmt: &'static str, name: Option<&'static str>) -> A
 #[into_params(parameter_in = Query)]
 pub struct ParticlesQuery {
     /// json | npy. Default: json.
+    #[param(value_type = Option<ParticleFormat>)]
     pub format: Option<String>,
 }
 
