@@ -1,15 +1,20 @@
 //! mlemp-server: the job service (DESIGN section 6). `main.rs` only parses the configuration;
 //! [`start`] builds and runs the app, so tests run it on 127.0.0.1:0.
 //!
-//! Modules: `app` (router + state + OpenAPI), `routes/` (one file per resource), `jobs/`
-//! (queue, workers on rayon, state machine), `store/` (durable storage behind a trait),
-//! `error` (the one problem+json error type). Depends on `mlemp-core`'s public API only.
+//! Modules, each importing only those after it: `app` (router assembly + OpenAPI), `routes/`
+//! (one file per resource), `extract` (rejection-to-problem extractors), `state` (what the
+//! handlers share), `jobs/` (queue, workers on rayon, state machine), `store/` (durable,
+//! checksummed storage behind a trait), `record` (the stored job record), `serve` (the accept
+//! loop and its connection limits), `error` (the one problem+json error type), `config`,
+//! `time`. `tests/layering.rs` checks that the `crate::` imports form no circle. Depends on
+//! `mlemp-core`'s public API only.
 
 pub mod app;
 pub mod config;
 pub mod error;
 pub mod extract;
 pub mod jobs;
+pub mod record;
 pub mod routes;
 pub mod serve;
 pub mod state;
@@ -26,8 +31,12 @@ use std::sync::Arc;
 /// Why the server could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
-    #[error("{0}")]
-    Store(#[from] store::StoreError),
+    /// The store in `file` cannot be opened or read.
+    #[error("{file}: {err}")]
+    Store {
+        file: String,
+        err: store::StoreError,
+    },
     #[error("cannot listen on {addr}: {err}")]
     Bind { addr: String, err: std::io::Error },
 }
@@ -79,6 +88,11 @@ pub async fn start_with_shutdown(
     signal: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<Server, StartError> {
     let dir = cfg.data_dir();
+    let file = dir.join("mlemp.redb").display().to_string();
+    let store_error = |err| StartError::Store {
+        file: file.clone(),
+        err,
+    };
     let job_cfg = JobConfig {
         workers: cfg.workers.max(1),
         threads: cfg.threads(),
@@ -92,13 +106,14 @@ pub async fn start_with_shutdown(
     {
         tracing::info!(before, after, "raised the soft open-file limit");
     }
-    let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, StartError> {
+    let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, store::StoreError> {
         let store: Arc<dyn store::Store> = Arc::new(store::RedbStore::open(&dir)?);
         let jobs = JobManager::open(store.clone(), job_cfg)?;
         Ok((store, jobs))
     })
     .await
-    .map_err(|e| StartError::Store(store::StoreError::Other(e.to_string())))??;
+    .map_err(|e| store_error(store::StoreError::Other(e.to_string())))?
+    .map_err(store_error)?;
     drop(store);
     let listener = tokio::net::TcpListener::bind(&cfg.bind)
         .await

@@ -136,3 +136,36 @@ fn report_numbers() {
         db as f64 / 1048576.0
     );
 }
+
+fn hwm_kib(pid: u32) -> u64 {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    s.lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .unwrap()
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+/// Peak memory per grid cell of one job (the basis of the `--max-cells` default): the server's
+/// peak RSS growth running one n x n job of 3 steps (default 4 particles per cell), over n^2.
+#[test]
+#[ignore = "measurement, not a check"]
+fn bytes_per_cell() {
+    for n in [256usize, 512] {
+        let dir = tempfile::tempdir().unwrap();
+        let p = spawn(dir.path(), &[]);
+        std::thread::sleep(Duration::from_millis(200));
+        let before = hwm_kib(p.child.id());
+        let (s, _) = http(&p.addr, "POST", "/v1/jobs", Some(&scene(n, 3)));
+        assert_eq!(s, 202);
+        wait_all_final(&p.addr, 1);
+        let after = hwm_kib(p.child.id());
+        let per_cell = (after - before) as f64 * 1024.0 / (n * n) as f64;
+        eprintln!(
+            "{n}x{n}: peak RSS {before} -> {after} KiB: {per_cell:.0} bytes per cell"
+        );
+    }
+}

@@ -2,7 +2,7 @@
 //! that runs one job at a time), cancellation, live state and event fan-out, and recovery after
 //! a restart. Jobs are persisted through [`crate::store::Store`]; HTTP lives in `routes/`.
 
-pub mod model;
+pub use crate::record as model;
 mod worker;
 
 use crate::config::Retention;

@@ -13,13 +13,14 @@ mod redb_store;
 pub use checksum::{Sealed, sha256_hex};
 pub use redb_store::RedbStore;
 
-use crate::jobs::model::JobRecord;
+use crate::record::JobRecord;
 
 /// A storage failure (logged by the caller; never echoed to HTTP clients).
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    /// A stored value failed its checksum (or cannot be decoded): names the value.
-    #[error("store: {0} is corrupt (checksum mismatch)")]
+    /// A stored value failed its checksum, cannot be decoded, or made the database panic:
+    /// names the value.
+    #[error("store: {0} is damaged (checksum mismatch or unreadable page)")]
     Corrupt(String),
     /// Any other failure (I/O, the database, encoding).
     #[error("store: {0}")]

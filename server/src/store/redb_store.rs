@@ -7,7 +7,7 @@
 //! so `jobs` iterates in creation order.
 
 use super::{IdempotencyEntry, RecordBatch, Sealed, Store, StoreError, StoreResult};
-use crate::jobs::model::JobRecord;
+use crate::record::JobRecord;
 use redb::{Database, ReadableDatabase, ReadableTable, TableDefinition, TableHandle};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,6 +24,20 @@ const CACHE_BYTES: usize = 64 << 20;
 
 fn e(err: impl std::fmt::Display) -> StoreError {
     StoreError::Other(err.to_string())
+}
+
+/// Run a store operation, turning a panic inside redb (it panics on some damaged pages) into
+/// [`StoreError::Corrupt`] naming `what`, so a damaged file never takes a request down.
+fn guard<T>(what: impl FnOnce() -> String, f: impl FnOnce() -> StoreResult<T>) -> StoreResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        tracing::error!(panic = %msg, "the store panicked: treating the value as corrupt");
+        Err(StoreError::Corrupt(what()))
+    })
 }
 
 fn file_key(id: &str, name: &str) -> String {
@@ -60,6 +74,13 @@ impl RedbStore {
     /// The directory cannot be created, the file is empty, or the database cannot be opened
     /// (e.g. another server holds it, or it is damaged); the message names the file.
     pub fn open(dir: &Path) -> StoreResult<RedbStore> {
+        let path = dir.join("mlemp.redb");
+        guard(|| format!("{} (redb panicked opening it)", path.display()), || {
+            Self::open_unguarded(dir)
+        })
+    }
+
+    fn open_unguarded(dir: &Path) -> StoreResult<RedbStore> {
         std::fs::create_dir_all(dir)
             .map_err(|err| StoreError::Other(format!("creating {}: {err}", dir.display())))?;
         let path = dir.join("mlemp.redb");
@@ -94,15 +115,17 @@ impl RedbStore {
         table: TableDefinition<&str, &[u8]>,
         key: &str,
     ) -> StoreResult<Option<Vec<u8>>> {
-        let txn = self.db.begin_read().map_err(e)?;
-        let t = txn.open_table(table).map_err(e)?;
         let name = table.name().to_string();
-        match t.get(key).map_err(e)? {
-            None => Ok(None),
-            Some(v) => Sealed::open(&sum_key(&name, key), v.value())
-                .map(|p| Some(p.to_vec()))
-                .ok_or_else(|| StoreError::Corrupt(format!("{name} `{key}`"))),
-        }
+        guard(|| format!("{name} `{key}`"), || {
+            let txn = self.db.begin_read().map_err(e)?;
+            let t = txn.open_table(table).map_err(e)?;
+            match t.get(key).map_err(e)? {
+                None => Ok(None),
+                Some(v) => Sealed::open(&sum_key(&name, key), v.value())
+                    .map(|p| Some(p.to_vec()))
+                    .ok_or_else(|| StoreError::Corrupt(format!("{name} `{key}`"))),
+            }
+        })
     }
 
     /// Seal `payload` for `table`/`key`, counting its bytes.
@@ -116,9 +139,11 @@ impl RedbStore {
     where
         F: FnOnce(&redb::WriteTransaction) -> Result<(), redb::Error>,
     {
-        let txn = self.db.begin_write().map_err(e)?;
-        f(&txn).map_err(e)?;
-        txn.commit().map_err(e)
+        guard(|| "a write transaction".into(), || {
+            let txn = self.db.begin_write().map_err(e)?;
+            f(&txn).map_err(e)?;
+            txn.commit().map_err(e)
+        })
     }
 }
 
@@ -170,6 +195,60 @@ impl Store for RedbStore {
     }
 
     fn list_jobs(&self) -> StoreResult<Vec<JobRecord>> {
+        guard(|| "the job table".into(), || self.list_jobs_unguarded())
+    }
+
+    fn get_scene(&self, id: &str) -> StoreResult<Option<Vec<u8>>> {
+        self.read_bytes(SCENES, id)
+    }
+
+    fn finish_job(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> StoreResult<()> {
+        self.finish_job_unguarded(job, files)
+    }
+
+    fn get_file(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>> {
+        self.read_bytes(FILES, &file_key(id, name))
+    }
+
+    fn list_files(&self, id: &str) -> StoreResult<Vec<String>> {
+        guard(|| format!("files of `{id}`"), || self.list_files_unguarded(id))
+    }
+
+    fn put_checkpoint(
+        &self,
+        job: &JobRecord,
+        checkpoint: &[u8],
+        records: Option<RecordBatch<'_>>,
+    ) -> StoreResult<()> {
+        self.put_checkpoint_unguarded(job, checkpoint, records)
+    }
+
+    fn get_checkpoint(&self, id: &str) -> StoreResult<Option<Vec<u8>>> {
+        self.read_bytes(CHECKPOINTS, id)
+    }
+
+    fn get_records(&self, id: &str) -> StoreResult<Vec<(u64, Vec<u8>)>> {
+        guard(|| format!("records of `{id}`"), || self.get_records_unguarded(id))
+    }
+
+    fn get_idempotency(&self, key: &str) -> StoreResult<Option<IdempotencyEntry>> {
+        self.read_bytes(IDEMPOTENCY, key)?
+            .map(|b| serde_json::from_slice(&b).map_err(e))
+            .transpose()
+    }
+
+    fn delete_job(&self, id: &str) -> StoreResult<bool> {
+        self.delete_job_unguarded(id)
+    }
+
+    fn bytes_written(&self) -> u64 {
+        self.written.load(Ordering::Relaxed)
+    }
+}
+
+/// The bodies of the multi-row operations (run under [`guard`] or inside `write`).
+impl RedbStore {
+    fn list_jobs_unguarded(&self) -> StoreResult<Vec<JobRecord>> {
         let txn = self.db.begin_read().map_err(e)?;
         let t = txn.open_table(JOBS).map_err(e)?;
         let mut out = Vec::new();
@@ -184,11 +263,7 @@ impl Store for RedbStore {
         Ok(out)
     }
 
-    fn get_scene(&self, id: &str) -> StoreResult<Option<Vec<u8>>> {
-        self.read_bytes(SCENES, id)
-    }
-
-    fn finish_job(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> StoreResult<()> {
+    fn finish_job_unguarded(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> StoreResult<()> {
         let id = job.id.as_str();
         let rec = self.seal("jobs", id, &job_json(job)?);
         let sealed: Vec<(String, Vec<u8>)> = files
@@ -214,11 +289,7 @@ impl Store for RedbStore {
         })
     }
 
-    fn get_file(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>> {
-        self.read_bytes(FILES, &file_key(id, name))
-    }
-
-    fn list_files(&self, id: &str) -> StoreResult<Vec<String>> {
+    fn list_files_unguarded(&self, id: &str) -> StoreResult<Vec<String>> {
         let txn = self.db.begin_read().map_err(e)?;
         let t = txn.open_table(FILES).map_err(e)?;
         // every key of this job lies in ["id/", "id0"): '0' follows '/' in ASCII
@@ -236,7 +307,7 @@ impl Store for RedbStore {
         Ok(out)
     }
 
-    fn put_checkpoint(
+    fn put_checkpoint_unguarded(
         &self,
         job: &JobRecord,
         checkpoint: &[u8],
@@ -256,11 +327,7 @@ impl Store for RedbStore {
         })
     }
 
-    fn get_checkpoint(&self, id: &str) -> StoreResult<Option<Vec<u8>>> {
-        self.read_bytes(CHECKPOINTS, id)
-    }
-
-    fn get_records(&self, id: &str) -> StoreResult<Vec<(u64, Vec<u8>)>> {
+    fn get_records_unguarded(&self, id: &str) -> StoreResult<Vec<(u64, Vec<u8>)>> {
         let txn = self.db.begin_read().map_err(e)?;
         let t = txn.open_table(RECORDS).map_err(e)?;
         let mut out = Vec::new();
@@ -276,13 +343,7 @@ impl Store for RedbStore {
         Ok(out)
     }
 
-    fn get_idempotency(&self, key: &str) -> StoreResult<Option<IdempotencyEntry>> {
-        self.read_bytes(IDEMPOTENCY, key)?
-            .map(|b| serde_json::from_slice(&b).map_err(e))
-            .transpose()
-    }
-
-    fn delete_job(&self, id: &str) -> StoreResult<bool> {
+    fn delete_job_unguarded(&self, id: &str) -> StoreResult<bool> {
         // the idempotency key is in the record; a damaged record still gets deleted
         let key = match self.get_job(id) {
             Ok(j) => j.and_then(|j| j.idempotency_key),
@@ -304,9 +365,5 @@ impl Store for RedbStore {
             Ok(())
         })?;
         Ok(existed)
-    }
-
-    fn bytes_written(&self) -> u64 {
-        self.written.load(Ordering::Relaxed)
     }
 }

@@ -1,5 +1,7 @@
-//! The stored job record and its API view (`mlemp_api::Job`, with progress, ETA and links). State machine: queued -> running -> succeeded | failed | cancelled
-//! (a running job interrupted by a crash or shutdown goes back to queued with `restart` set).
+//! The stored job record and its API view (`mlemp_api::Job`, with progress, ETA and links),
+//! shared by `jobs` and `store` (so neither imports the other). State machine: queued ->
+//! running -> succeeded | failed | cancelled (a running job interrupted by a crash or shutdown
+//! goes back to queued with `restart` set).
 
 pub use mlemp_api::{
     Event, Job, JobLinks, JobReason, JobStatus, ProgressView, RestartFrom, RestartView,
