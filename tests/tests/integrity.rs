@@ -110,14 +110,29 @@ async fn overwritten_store_pages_never_serve_wrong_bytes() {
         };
         let base = format!("http://{}", server.addr);
         let http = reqwest::Client::new();
+        let corrupt_before = tally.corrupt_result;
         for (u, want) in &good {
             let r = http.get(format!("{base}{u}")).send().await.unwrap();
             let s = r.status().as_u16();
             let ct = r.headers().get("content-type").cloned();
             let body = r.bytes().await.unwrap().to_vec();
             if s == 200 {
-                // the job view carries a live ETA field only for running jobs: finished is stable
-                if &body == want {
+                // the job view (fetched last) says `damaged: true` once an output failed its
+                // checksum, and is otherwise unchanged
+                let is_view = u.ends_with(&id);
+                let damaged_seen = tally.corrupt_result > corrupt_before;
+                if is_view && damaged_seen {
+                    let mut got: serde_json::Value = serde_json::from_slice(&body).unwrap();
+                    let mut orig: serde_json::Value = serde_json::from_slice(want).unwrap();
+                    assert_eq!(got["damaged"], true, "offset {off}: {got}");
+                    got["damaged"] = false.into();
+                    orig["damaged"] = false.into();
+                    if got == orig {
+                        tally.identical += 1;
+                    } else {
+                        tally.wrong_bytes.push(format!("offset {off}: {u}"));
+                    }
+                } else if &body == want {
                     tally.identical += 1;
                 } else {
                     tally.wrong_bytes.push(format!("offset {off}: {u}"));
@@ -147,7 +162,6 @@ async fn overwritten_store_pages_never_serve_wrong_bytes() {
         tally.wrong_bytes
     );
     assert!(tally.identical > 0 && tally.corrupt_result > 0, "{tally:?}");
-    let _ = id;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
