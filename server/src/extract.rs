@@ -43,7 +43,10 @@ where
     async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
         match Query::<T>::from_request_parts(parts, state).await {
             Ok(Query(v)) => Ok(ApiQuery(v)),
-            Err(e) => Err(ApiError::bad_request(ErrorCode::InvalidQuery, e.body_text())),
+            Err(e) => Err(ApiError::bad_request(
+                ErrorCode::InvalidQuery,
+                e.body_text(),
+            )),
         }
     }
 }
@@ -67,7 +70,10 @@ fn problem_for(status: StatusCode) -> ApiError {
         ),
         StatusCode::UNAUTHORIZED => return ApiError::unauthorized(),
         s if s.is_server_error() => (ErrorCode::Internal, "internal server error"),
-        _ => (ErrorCode::InvalidPath, "the request could not be understood"),
+        _ => (
+            ErrorCode::InvalidPath,
+            "the request could not be understood",
+        ),
     };
     ApiError::new(status, code, detail)
 }

@@ -109,8 +109,8 @@ pub async fn serve(
         let Ok(permit) = slots.clone().try_acquire_owned() else {
             let refusal = refusal.clone();
             tokio::spawn(async move {
-                let _ = tokio::time::timeout(Duration::from_secs(1), stream.write_all(&refusal))
-                    .await;
+                let _ =
+                    tokio::time::timeout(Duration::from_secs(1), stream.write_all(&refusal)).await;
                 let _ = stream.shutdown().await;
             });
             continue;

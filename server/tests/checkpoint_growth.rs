@@ -50,7 +50,10 @@ fn run(steps: u64, every: u64, checkpoint_every: u64) -> (u64, f64, u64) {
             assert_eq!(j.progress.step, steps, "{j:?}");
             break;
         }
-        assert!(t0.elapsed() < Duration::from_secs(600), "job never finished");
+        assert!(
+            t0.elapsed() < Duration::from_secs(600),
+            "job never finished"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     let secs = t0.elapsed().as_secs_f64();
@@ -69,10 +72,16 @@ fn checkpoint_bytes_grow_linearly_with_steps() {
     let (n4, ..) = run(800, 1, 10);
     let ratio = n4 as f64 / n1 as f64;
     eprintln!("store bytes written: 200 steps {n1}, 800 steps {n4}, ratio {ratio:.2}");
-    // linear: ~4 (fixed costs make it a little less); rewriting every record each checkpoint
-    // made it ~11 here
-    assert!(ratio < 4.6, "bytes written grew {ratio:.2}x for 4x the steps");
-    assert!(ratio > 2.5, "bytes written grew only {ratio:.2}x: is anything stored?");
+    // linear: ~4 (fixed costs make it a little less); rewriting every record at each
+    // checkpoint grows as the square of the steps (~16 for 4x)
+    assert!(
+        ratio < 4.6,
+        "bytes written grew {ratio:.2}x for 4x the steps"
+    );
+    assert!(
+        ratio > 2.5,
+        "bytes written grew only {ratio:.2}x: is anything stored?"
+    );
 }
 
 #[test]

@@ -164,8 +164,6 @@ fn bytes_per_cell() {
         wait_all_final(&p.addr, 1);
         let after = hwm_kib(p.child.id());
         let per_cell = (after - before) as f64 * 1024.0 / (n * n) as f64;
-        eprintln!(
-            "{n}x{n}: peak RSS {before} -> {after} KiB: {per_cell:.0} bytes per cell"
-        );
+        eprintln!("{n}x{n}: peak RSS {before} -> {after} KiB: {per_cell:.0} bytes per cell");
     }
 }

@@ -188,7 +188,7 @@ async fn running_job_serves_latest_snapshot() {
     assert_eq!(s, 409, "no result while running");
     let r = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await
         .unwrap();

@@ -221,7 +221,9 @@ async fn a_zero_byte_store_file_is_refused_at_start() {
     assert!(err.contains("mlemp.redb") && err.contains("empty"), "{err}");
     // and the file was not turned into a new store
     assert_eq!(
-        std::fs::metadata(dir.path().join("mlemp.redb")).unwrap().len(),
+        std::fs::metadata(dir.path().join("mlemp.redb"))
+            .unwrap()
+            .len(),
         0
     );
 }

@@ -20,7 +20,7 @@ async fn queue_full_is_429_with_retry_after() {
     // cancelling a queued job frees a slot at once
     let r = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{q1}")))
+        .post(srv.url(&format!("/v1/jobs/{q1}/cancel")))
         .send()
         .await
         .unwrap();
@@ -33,7 +33,7 @@ async fn queue_full_is_429_with_retry_after() {
     let q3 = srv.submit_ok(&long).await;
     for id in [&running, &q2, &q3] {
         srv.http
-            .delete(srv.url(&format!("/v1/jobs/{id}")))
+            .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
             .send()
             .await
             .unwrap();
@@ -59,7 +59,7 @@ async fn cancel_running_job_stops_within_one_step() {
     let t0 = std::time::Instant::now();
     let r = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await
         .unwrap();
@@ -84,7 +84,7 @@ async fn cancel_running_job_stops_within_one_step() {
     for _ in 0..2 {
         let r = srv
             .http
-            .delete(srv.url(&format!("/v1/jobs/{id}")))
+            .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
             .send()
             .await
             .unwrap();
@@ -212,7 +212,7 @@ async fn graceful_shutdown_checkpoints_the_running_job_and_restart_resumes_it() 
     assert!(j["restart"]["step"].as_u64().unwrap() >= 3);
     srv.wait_for(&id, &["running"], 30).await;
     srv.http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await
         .unwrap();

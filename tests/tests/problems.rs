@@ -6,7 +6,12 @@ use mlemp_tests::{TestServer, cavity};
 use serde_json::Value;
 
 /// Send `method path` (raw, unencoded by the client) and return (status, content type, body).
-async fn raw(srv: &TestServer, method: &str, path: &str, body: Option<&str>) -> (u16, String, Value) {
+async fn raw(
+    srv: &TestServer,
+    method: &str,
+    path: &str,
+    body: Option<&str>,
+) -> (u16, String, Value) {
     let url = format!("{}{path}", srv.base);
     let mut req = srv.http.request(method.parse().unwrap(), url);
     if let Some(b) = body {
@@ -35,7 +40,10 @@ fn assert_problem(what: &str, got: (u16, String, Value), status: u16, code: &str
     assert_eq!(p["status"], status, "{what}: {p}");
     assert_eq!(p["code"], code, "{what}: {p}");
     assert_eq!(p["type"], format!("urn:mlemp:problem:{code}"), "{what}");
-    assert!(p["detail"].as_str().is_some_and(|d| !d.is_empty()), "{what}: {p}");
+    assert!(
+        p["detail"].as_str().is_some_and(|d| !d.is_empty()),
+        "{what}: {p}"
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -68,8 +76,18 @@ async fn every_rejection_is_problem_json_with_a_code() {
         "method_not_allowed",
     );
     // unknown paths, under the docs too
-    assert_problem("GET /docs/x", raw(&srv, "GET", "/docs/x", None).await, 404, "not_found");
-    assert_problem("GET /nope", raw(&srv, "GET", "/nope", None).await, 404, "not_found");
+    assert_problem(
+        "GET /docs/x",
+        raw(&srv, "GET", "/docs/x", None).await,
+        404,
+        "not_found",
+    );
+    assert_problem(
+        "GET /nope",
+        raw(&srv, "GET", "/nope", None).await,
+        404,
+        "not_found",
+    );
     // query rejections
     assert_problem(
         "limit=abc",
@@ -112,7 +130,13 @@ async fn bearer_scheme_is_case_insensitive() {
             .unwrap();
         assert_eq!(r.status().as_u16(), 200, "{scheme}");
     }
-    for bad in ["Bearer  ", "Bearer", "Bearert0k", "Basic t0k", "BEARER t0kk"] {
+    for bad in [
+        "Bearer  ",
+        "Bearer",
+        "Bearert0k",
+        "Basic t0k",
+        "BEARER t0kk",
+    ] {
         let r = srv
             .http
             .get(srv.url("/v1/version"))

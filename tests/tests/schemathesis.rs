@@ -53,10 +53,20 @@ async fn schemathesis_finds_nothing() {
             .arg("300")
             .arg(&exe)
             .args(["run", spec.to_str().unwrap(), "--base-url", &base])
-            .args(["--checks", "all", "--exclude-checks", "positive_data_acceptance"])
+            .args([
+                "--checks",
+                "all",
+                "--exclude-checks",
+                "positive_data_acceptance",
+            ])
             .args(["-H", "Authorization: Bearer st-token"])
             .args(["--hypothesis-max-examples", "40", "--hypothesis-seed", "17"])
-            .args(["--hypothesis-deadline", "None", "--request-timeout", "20000"])
+            .args([
+                "--hypothesis-deadline",
+                "None",
+                "--request-timeout",
+                "20000",
+            ])
             .args(["--hypothesis-suppress-health-check", "all"])
             .env("SCHEMATHESIS_TELEMETRY", "false")
             .output()

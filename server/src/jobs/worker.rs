@@ -72,7 +72,10 @@ fn checkpoint_parts(
     stored: usize,
 ) -> Result<(Vec<u8>, Vec<u8>), crate::store::StoreError> {
     let batch = records.get(stored..).unwrap_or(&[]);
-    Ok((to_msgpack(&CheckpointRef { checkpoint: cp })?, to_msgpack(batch)?))
+    Ok((
+        to_msgpack(&CheckpointRef { checkpoint: cp })?,
+        to_msgpack(batch)?,
+    ))
 }
 
 impl JobMonitor<'_> {

@@ -3,10 +3,10 @@
 //! ring gets a fresh snapshot (`resync: true`) instead of unbounded buffering; the final state
 //! event is always sent, then the server closes the socket with code 1000.
 
-use crate::state::AppState;
 use crate::error::{ApiError, ApiResult, Problem};
 use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
+use crate::state::AppState;
 use crate::time::now_ms;
 use axum::extract::ws::{
     CloseFrame, Message, WebSocket, WebSocketUpgrade, rejection::WebSocketUpgradeRejection,

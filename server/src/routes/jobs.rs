@@ -1,11 +1,11 @@
 //! `/v1/jobs`: submit (202 + Location, Idempotency-Key), list (status filter, cursor
 //! pagination), get, cancel (`POST .../cancel`, idempotent), delete (finished jobs only).
 
-use crate::state::AppState;
 use crate::error::{ApiError, ApiResult, ErrorCode, FieldError, Problem};
 use crate::extract::{ApiPath, ApiQuery};
-use crate::jobs::{Deleted, SubmitError};
 use crate::jobs::model::{Job, JobStatus};
+use crate::jobs::{Deleted, SubmitError};
+use crate::state::AppState;
 use crate::time::now_ms;
 use axum::Json;
 use axum::body::Body;

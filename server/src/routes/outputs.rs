@@ -3,14 +3,14 @@
 //! (byte-identical to a local run directory); running jobs from a snapshot taken after the
 //! next step.
 
-use crate::state::AppState;
 use crate::error::{ApiError, ApiResult, ErrorCode, Problem};
 use crate::extract::{ApiPath, ApiQuery};
 use crate::jobs::{FIELDS_BIN, FieldSource, FieldsError, PARTICLES_BIN, from_msgpack};
+use crate::state::AppState;
 use crate::store::StoreError;
 use axum::extract::{Request, State};
-use axum::middleware::Next;
 use axum::http::{HeaderValue, StatusCode, header};
+use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use mlemp_core::fields::FIELD_NAMES;
 use mlemp_core::particles::Particles;
@@ -117,7 +117,11 @@ pub async fn etag(req: Request, next: Next) -> Response {
     }
     if matched {
         let mut r = StatusCode::NOT_MODIFIED.into_response();
-        for h in [header::ETAG, header::CONTENT_TYPE, header::CONTENT_DISPOSITION] {
+        for h in [
+            header::ETAG,
+            header::CONTENT_TYPE,
+            header::CONTENT_DISPOSITION,
+        ] {
             if let Some(v) = parts.headers.get(&h) {
                 r.headers_mut().insert(h, v.clone());
             }
@@ -293,10 +297,9 @@ fn fmt_static(f: &str) -> &'static str {
 fn encode_fields(f: &Fields, fmt: &'static str, name: Option<&'static str>) -> ApiResult<Response> {
     match (fmt, name) {
         ("npy", Some(n)) => {
-            let b = format::field_npy(f, n)
-                .ok_or_else(|| {
-                    ApiError::bad_request(ErrorCode::InvalidField, format!("no field `{n}`"))
-                })?;
+            let b = format::field_npy(f, n).ok_or_else(|| {
+                ApiError::bad_request(ErrorCode::InvalidField, format!("no field `{n}`"))
+            })?;
             Ok(bytes(CT_NPY, Some(&format!("{n}.npy")), b))
         }
         ("vtk", n) => {

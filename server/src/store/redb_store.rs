@@ -75,9 +75,10 @@ impl RedbStore {
     /// (e.g. another server holds it, or it is damaged); the message names the file.
     pub fn open(dir: &Path) -> StoreResult<RedbStore> {
         let path = dir.join("mlemp.redb");
-        guard(|| format!("{} (redb panicked opening it)", path.display()), || {
-            Self::open_unguarded(dir)
-        })
+        guard(
+            || format!("{} (redb panicked opening it)", path.display()),
+            || Self::open_unguarded(dir),
+        )
     }
 
     fn open_unguarded(dir: &Path) -> StoreResult<RedbStore> {
@@ -116,16 +117,19 @@ impl RedbStore {
         key: &str,
     ) -> StoreResult<Option<Vec<u8>>> {
         let name = table.name().to_string();
-        guard(|| format!("{name} `{key}`"), || {
-            let txn = self.db.begin_read().map_err(e)?;
-            let t = txn.open_table(table).map_err(e)?;
-            match t.get(key).map_err(e)? {
-                None => Ok(None),
-                Some(v) => Sealed::open(&sum_key(&name, key), v.value())
-                    .map(|p| Some(p.to_vec()))
-                    .ok_or_else(|| StoreError::Corrupt(format!("{name} `{key}`"))),
-            }
-        })
+        guard(
+            || format!("{name} `{key}`"),
+            || {
+                let txn = self.db.begin_read().map_err(e)?;
+                let t = txn.open_table(table).map_err(e)?;
+                match t.get(key).map_err(e)? {
+                    None => Ok(None),
+                    Some(v) => Sealed::open(&sum_key(&name, key), v.value())
+                        .map(|p| Some(p.to_vec()))
+                        .ok_or_else(|| StoreError::Corrupt(format!("{name} `{key}`"))),
+                }
+            },
+        )
     }
 
     /// Seal `payload` for `table`/`key`, counting its bytes.
@@ -139,11 +143,14 @@ impl RedbStore {
     where
         F: FnOnce(&redb::WriteTransaction) -> Result<(), redb::Error>,
     {
-        guard(|| "a write transaction".into(), || {
-            let txn = self.db.begin_write().map_err(e)?;
-            f(&txn).map_err(e)?;
-            txn.commit().map_err(e)
-        })
+        guard(
+            || "a write transaction".into(),
+            || {
+                let txn = self.db.begin_write().map_err(e)?;
+                f(&txn).map_err(e)?;
+                txn.commit().map_err(e)
+            },
+        )
     }
 }
 
@@ -166,7 +173,9 @@ impl Store for RedbStore {
         let rec = self.seal("jobs", id, &job_json(job)?);
         let scene = self.seal("scenes", id, scene);
         let idem = key
-            .map(|(k, entry)| serde_json::to_vec(entry).map(|b| (k, self.seal("idempotency", k, &b))))
+            .map(|(k, entry)| {
+                serde_json::to_vec(entry).map(|b| (k, self.seal("idempotency", k, &b)))
+            })
             .transpose()
             .map_err(e)?;
         self.write(|txn| {
@@ -211,7 +220,10 @@ impl Store for RedbStore {
     }
 
     fn list_files(&self, id: &str) -> StoreResult<Vec<String>> {
-        guard(|| format!("files of `{id}`"), || self.list_files_unguarded(id))
+        guard(
+            || format!("files of `{id}`"),
+            || self.list_files_unguarded(id),
+        )
     }
 
     fn put_checkpoint(
@@ -228,7 +240,10 @@ impl Store for RedbStore {
     }
 
     fn get_records(&self, id: &str) -> StoreResult<Vec<(u64, Vec<u8>)>> {
-        guard(|| format!("records of `{id}`"), || self.get_records_unguarded(id))
+        guard(
+            || format!("records of `{id}`"),
+            || self.get_records_unguarded(id),
+        )
     }
 
     fn get_idempotency(&self, key: &str) -> StoreResult<Option<IdempotencyEntry>> {
@@ -263,7 +278,11 @@ impl RedbStore {
         Ok(out)
     }
 
-    fn finish_job_unguarded(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> StoreResult<()> {
+    fn finish_job_unguarded(
+        &self,
+        job: &JobRecord,
+        files: &[(String, Vec<u8>)],
+    ) -> StoreResult<()> {
         let id = job.id.as_str();
         let rec = self.seal("jobs", id, &job_json(job)?);
         let sealed: Vec<(String, Vec<u8>)> = files
@@ -320,7 +339,8 @@ impl RedbStore {
         self.write(|txn| {
             txn.open_table(CHECKPOINTS)?.insert(id, cp.as_slice())?;
             if let Some((first, b)) = &batch {
-                txn.open_table(RECORDS)?.insert((id, *first), b.as_slice())?;
+                txn.open_table(RECORDS)?
+                    .insert((id, *first), b.as_slice())?;
             }
             txn.open_table(JOBS)?.insert(id, rec.as_slice())?;
             Ok(())
