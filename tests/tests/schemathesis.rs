@@ -3,9 +3,10 @@
 //! `--checks all` against a server with a token, bounded in examples and time. Fails loudly
 //! when the CLI is missing: CI must not skip this test.
 //!
-//! Excluded check, and why: `positive_data_acceptance` (schema-valid data must be accepted):
-//! the request body of `POST /v1/jobs` is still declared as any object until the scene's own
-//! schema is wired into the document, so schema-valid bodies are mostly invalid scenes (422).
+//! `--checks all` in 3.39.16 is: not_a_server_error, status_code_conformance,
+//! content_type_conformance, response_headers_conformance, response_schema_conformance,
+//! negative_data_rejection, ignored_auth; none is excluded. (The scene request body is still
+//! declared as any object until the scene's own schema is wired into the document.)
 
 use mlemp_tests::{TestServer, workspace};
 use std::path::PathBuf;
@@ -53,12 +54,7 @@ async fn schemathesis_finds_nothing() {
             .arg("300")
             .arg(&exe)
             .args(["run", spec.to_str().unwrap(), "--base-url", &base])
-            .args([
-                "--checks",
-                "all",
-                "--exclude-checks",
-                "positive_data_acceptance",
-            ])
+            .args(["--checks", "all", "--experimental=openapi-3.1"])
             .args(["-H", "Authorization: Bearer st-token"])
             .args(["--hypothesis-max-examples", "40", "--hypothesis-seed", "17"])
             .args([
