@@ -30,7 +30,7 @@ async fn schemathesis_finds_nothing() {
         exe.exists(),
         "schemathesis CLI not found at {} -- install it (what .ci/run does): \
          python3 -m venv target/schemathesis-venv && \
-         target/schemathesis-venv/bin/pip install schemathesis=={VERSION} \
+         target/schemathesis-venv/bin/pip install schemathesis=={VERSION} 'hypothesis<6.120' \
          (or set MLEMP_SCHEMATHESIS to the CLI)",
         exe.display()
     );
