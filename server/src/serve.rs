@@ -53,10 +53,10 @@ pub fn raise_fd_limit() -> Option<(u64, u64)> {
         if unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut r) } != 0 {
             return None;
         }
-        let before = r.rlim_cur as u64;
-        let want = (r.rlim_max as u64).min(1 << 20);
+        let before: u64 = r.rlim_cur;
+        let want: u64 = r.rlim_max.min(1 << 20);
         if want > before {
-            r.rlim_cur = want as libc::rlim_t;
+            r.rlim_cur = want;
             // SAFETY: as above.
             if unsafe { libc::setrlimit(libc::RLIMIT_NOFILE, &r) } == 0 {
                 return Some((before, want));
