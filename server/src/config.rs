@@ -72,8 +72,9 @@ pub struct Config {
     /// Largest accepted request body, bytes.
     #[arg(long, env = "MLEMP_MAX_BODY_BYTES", default_value_t = 1 << 20)]
     pub max_body_bytes: usize,
-    /// Largest accepted grid, cells (nx * ny). Default: 2^20 (measured ~2.2 KiB per cell with
-    /// the default 4 particles per cell, so one job takes at most ~2.3 GiB).
+    /// Largest accepted grid, cells (nx * ny). Default: 2^20. Measured peak memory of one
+    /// cavity job: ~4.0-4.5 kB per cell at 256^2 and 512^2 (`measure.rs`, `bytes_per_cell`),
+    /// so one job at this limit takes about 4.2 GiB.
     #[arg(long, env = "MLEMP_MAX_CELLS", default_value_t = DEFAULT_MAX_CELLS)]
     pub max_cells: u64,
     /// Largest accepted initial particle count (cells * per_cell).
