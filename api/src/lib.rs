@@ -14,4 +14,4 @@ pub use job::{
     RestartView,
 };
 pub use mlemp_core::{Diagnostics, Reason, RunResult, Scene, SceneError, Status, StopCause};
-pub use problem::{FieldError, Problem};
+pub use problem::{ErrorCode, FieldError, Problem};

@@ -1,5 +1,7 @@
-//! The stored job record and its API view (`mlemp_api::Job`, with progress, ETA and links). State machine: queued -> running -> succeeded | failed | cancelled
-//! (a running job interrupted by a crash or shutdown goes back to queued with `restart` set).
+//! The stored job record and its API view (`mlemp_api::Job`, with progress, ETA and links),
+//! shared by `jobs` and `store` (so neither imports the other). State machine: queued ->
+//! running -> succeeded | failed | cancelled (a running job interrupted by a crash or shutdown
+//! goes back to queued with `restart` set).
 
 pub use mlemp_api::{
     Event, Job, JobLinks, JobReason, JobStatus, ProgressView, RestartFrom, RestartView,
@@ -56,6 +58,9 @@ pub struct JobRecord {
     /// Progress at the last checkpoint (where a restart resumes).
     #[serde(default)]
     pub checkpoint_progress: Option<Progress>,
+    /// A stored value of this job failed its checksum (its outputs answer 410).
+    #[serde(default)]
+    pub damaged: bool,
 }
 
 impl JobRecord {
@@ -92,6 +97,7 @@ impl JobRecord {
             },
             last: self.last,
             cancel_requested: self.cancel_requested,
+            damaged: self.damaged,
             restarts: self.restarts,
             restart: self.restart.map(|r| RestartView {
                 from: r.from,
