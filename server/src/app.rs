@@ -80,7 +80,10 @@ async fn auth(State(state): State<AppState>, req: Request, next: Next) -> Respon
                 v.strip_prefix("Bearer ")
                     .or_else(|| v.strip_prefix("bearer "))
             })
-            .is_some_and(|t| same(t.trim().as_bytes(), token.as_bytes()));
+            .is_some_and(|t| same(t.trim().as_bytes(), token.as_bytes()))
+            // a browser's websocket carries the token in a subprotocol (never in the URL)
+            || crate::routes::events::subprotocol_token(req.headers())
+                .is_some_and(|t| same(t.as_bytes(), token.as_bytes()));
         if !ok {
             return ApiError::unauthorized().into_response();
         }
@@ -125,6 +128,7 @@ pub fn router(state: AppState) -> Router {
     let mut app = public
         .merge(protected)
         .merge(docs)
+        .merge(crate::web::router())
         .fallback(not_found)
         .with_state(state.clone())
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {

@@ -12,6 +12,7 @@ pub mod jobs;
 pub mod routes;
 pub mod store;
 pub mod time;
+pub mod web;
 
 pub use app::openapi;
 pub use config::Config;

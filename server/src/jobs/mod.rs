@@ -2,6 +2,7 @@
 //! that runs one job at a time), cancellation, live state and event fan-out, and recovery after
 //! a restart. Jobs are persisted through [`crate::store::Store`]; HTTP lives in `routes/`.
 
+pub mod frames;
 pub mod model;
 mod worker;
 
@@ -86,6 +87,8 @@ pub struct Live {
     snapshot: Mutex<Option<Arc<Snapshot>>>,
     want_snapshot: AtomicBool,
     snapshot_ready: Notify,
+    /// The latest live field frame (websocket subscribers).
+    pub frames: Arc<frames::Frames>,
 }
 
 #[derive(Debug)]
@@ -110,6 +113,7 @@ impl Live {
             snapshot: Mutex::new(None),
             want_snapshot: AtomicBool::new(false),
             snapshot_ready: Notify::new(),
+            frames: Arc::default(),
         })
     }
 

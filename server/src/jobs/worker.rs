@@ -132,6 +132,9 @@ impl Monitor for JobMonitor<'_> {
             *lock(&self.live.snapshot) = Some(Arc::new(snap));
             self.live.snapshot_ready.notify_waiters();
         }
+        self.live.frames.offer(clock.iteration, || {
+            super::frames::Frame::from_fields(&sim.fields())
+        });
         let every = self.mgr.cfg.checkpoint_every;
         if every > 0 && clock.iteration >= self.last_checkpoint + every {
             self.write_checkpoint(sim);
