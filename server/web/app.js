@@ -193,29 +193,35 @@
     return cpuCache[job.id] || '\u2026';
   }
 
+  // Update the table in place (rows keyed by job id), so focus and selection survive the
+  // once-a-second refresh.
   function renderList(jobs) {
     var body = $('jobs').querySelector('tbody');
-    body.innerHTML = '';
     $('jobs-empty').hidden = jobs.length > 0;
-    jobs.forEach(function (j) {
-      var tr = document.createElement('tr');
-      tr.dataset.id = j.id;
+    var keep = {};
+    jobs.forEach(function (j, index) {
+      keep[j.id] = true;
+      var tr = body.querySelector('tr[data-id="' + CSS.escape(j.id) + '"]');
+      if (!tr) {
+        tr = document.createElement('tr');
+        tr.dataset.id = j.id;
+        for (var k = 0; k < 6; k++) { tr.appendChild(document.createElement('td')); }
+        var a = document.createElement('a');
+        a.href = '/jobs/' + encodeURIComponent(j.id);
+        a.textContent = j.id;
+        tr.children[0].appendChild(a);
+      }
+      if (body.children[index] !== tr) { body.insertBefore(tr, body.children[index] || null); }
       tr.dataset.status = j.status;
-      var cells = [null, j.name, j.status, (100 * j.progress.fraction).toFixed(0) + ' %', String(j.progress.step), cpuTime(j)];
+      var cells = [j.name, j.status, (100 * j.progress.fraction).toFixed(0) + ' %', String(j.progress.step), cpuTime(j)];
       cells.forEach(function (c, k) {
-        var td = document.createElement('td');
-        if (k === 0) {
-          var a = document.createElement('a');
-          a.href = '/jobs/' + encodeURIComponent(j.id);
-          a.textContent = j.id;
-          td.appendChild(a);
-        } else {
-          td.textContent = c;
-          if (k === 2) { td.className = 'status ' + j.status; }
-        }
-        tr.appendChild(td);
+        var td = tr.children[k + 1];
+        if (td.textContent !== c) { td.textContent = c; }
       });
-      body.appendChild(tr);
+      tr.children[2].className = 'status ' + j.status;
+    });
+    Array.prototype.slice.call(body.children).forEach(function (tr) {
+      if (!keep[tr.dataset.id]) { tr.remove(); }
     });
   }
 
