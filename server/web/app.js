@@ -269,6 +269,23 @@
     return parts.join(' \u00b7 ');
   }
 
+  // A record moves the step/time line on between state events; the ETA is the page's own
+  // estimate from the progress rate it has seen (the server's comes with state events).
+  var seen = null;
+  function advance(r) {
+    var job = state.job;
+    if (!job || FINAL[job.status]) { return; }
+    var p = job.progress;
+    p.step = r.step;
+    p.t = r.t;
+    if (p.t_end > 0) { p.fraction = Math.min(1, Math.max(0, r.t / p.t_end)); }
+    var now = performance.now();
+    if (!seen) { seen = { at: now, fraction: p.fraction }; }
+    var df = p.fraction - seen.fraction, el = (now - seen.at) / 1000;
+    if (df > 0 && el > 1) { p.eta_s = el * (1 - p.fraction) / df; }
+    $('progress').textContent = progressLine(job);
+  }
+
   function showJob(job) {
     state.job = job;
     $('job-name').textContent = job.name;
@@ -474,7 +491,7 @@
       if (typeof m.data !== 'string') { drawFrame(decodeFrame(m.data)); return; }
       var e = JSON.parse(m.data);
       if (e.type === 'snapshot') { addRecords(e.recent); showJob(e.job); }
-      else if (e.type === 'record') { addRecords([e.record]); }
+      else if (e.type === 'record') { addRecords([e.record]); advance(e.record); }
       else if (e.type === 'state') { showJob(e.job); }
     };
     ws.onclose = function (e) {

@@ -72,10 +72,13 @@
     var yt = opts.log
       ? ticks(Math.floor(y0), Math.ceil(y1), Math.min(6, Math.ceil(y1) - Math.floor(y0) + 1)).filter(function (t) { return Math.abs(t - Math.round(t)) < 1e-9 && t >= y0 - 1e-9 && t <= y1 + 1e-9; })
       : ticks(y0, y1, 4);
+    // within less than two decades, log ticks fall between powers of ten
+    var fine = opts.log && yt.length < 2;
+    if (fine) { yt = ticks(y0, y1, 3); }
     yt.forEach(function (t) {
       var Y = py(t);
       ctx.beginPath(); ctx.moveTo(m.l - 4, Y); ctx.lineTo(m.l, Y); ctx.stroke();
-      ctx.fillText(opts.log ? '1e' + Math.round(t) : fmt(t), 2, Y + 4);
+      ctx.fillText(opts.log ? (fine ? fmt(Math.pow(10, t)) : '1e' + Math.round(t)) : fmt(t), 2, Y + 4);
     });
     ctx.fillText(opts.xlabel || '', m.l + pw / 2 - 10, h - 4);
     // series

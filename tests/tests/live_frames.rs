@@ -220,6 +220,23 @@ fn a_frame_per_second_costs_a_256_solver_under_2_percent() {
         let steps = 15;
         let quiet = |steps| Offering { frames: None, steps, done: 0, offer_s: 0.0, rendered: 0 };
         sim.run(&mut quiet(3)); // warm-up
+        let t0 = Instant::now();
+        let f = (0..5).map(|_| sim.fields()).last().unwrap();
+        let fields_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
+        let t0 = Instant::now();
+        for _ in 0..5 {
+            drop(Frame::from_fields(&f));
+        }
+        let convert_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
+        let frame = Frame::from_fields(&f);
+        let t0 = Instant::now();
+        for _ in 0..5 {
+            drop(mlemp_server::jobs::frames::encode(&frame, FieldName::Speed, Encoding::U8));
+        }
+        let encode_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
+        println!(
+            "256x256: Simulation::fields() {fields_ms:.2} ms, conversion to f32 {convert_ms:.2} ms, u8 encoding (subscriber side) {encode_ms:.2} ms"
+        );
         let (mut plain, mut with, mut offer, mut rendered, mut sent) = (0.0, 0.0, 0.0, 0, 0);
         for _ in 0..3 {
             let t0 = Instant::now();
