@@ -203,12 +203,13 @@ impl Monitor for Offering<'_> {
     }
 }
 
-/// Measured on 256 x 256: the solver's time in frame rendering at one frame per second, as a
-/// share of its run time (must be < 2%), and the step time with and without a subscriber,
-/// interleaved to share the machine's load.
+/// Measured on 256 x 256 with a subscriber asking for one frame per second: the solver's time
+/// in frame rendering as a share of its run time (must be < 2%; the frame budget
+/// `MAX_SOLVER_SHARE` lowers the rate when a render is expensive), the frame rate it got, and
+/// the step time with and without the subscriber, interleaved to share the machine's load.
 #[test]
 #[ignore = "measurement: 256x256 cavity, about a minute"]
-fn a_frame_per_second_costs_a_256_solver_under_2_percent() {
+fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
     let scene = Scene::from_value(&long_cavity(256)).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -268,8 +269,9 @@ fn a_frame_per_second_costs_a_256_solver_under_2_percent() {
         let share = offer / with;
         let render_ms = 1e3 * offer / rendered.max(1) as f64;
         println!(
-            "256x256, 1 thread: step {ms_plain:.1} ms without a subscriber, {ms_with:.1} ms with one at 1 frame/s ({:+.1}%); {rendered} frames rendered ({sent} encoded and read), {render_ms:.2} ms each; time in offer = {:.3}% of the run",
+            "256x256, 1 thread: step {ms_plain:.1} ms without a subscriber, {ms_with:.1} ms with one asking 1 frame/s ({:+.1}%); {rendered} frames rendered in {with:.1} s ({:.2} frames/s; {sent} encoded and read), {render_ms:.2} ms each; time in offer = {:.3}% of the run",
             100.0 * (ms_with / ms_plain - 1.0),
+            rendered as f64 / with,
             100.0 * share
         );
         assert!(rendered >= 3, "only {rendered} frames rendered");
@@ -327,51 +329,53 @@ async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bound
     let id = srv.submit_ok(&long_cavity(128)).await;
     srv.wait_for(&id, &["running"], 60).await;
     tokio::time::sleep(Duration::from_secs(3)).await;
-    let window = 20;
-    let none_a = step_ms(&srv, &id, window).await;
-    let (rss0, _) = rss_kb();
+    let window = 10;
     let url = format!(
         "{}/v1/jobs/{id}/events?frames=speed&encoding=u8&every_ms=500",
         srv.ws_base
     );
     let received = Arc::new(std::sync::atomic::AtomicU64::new(0));
-    let mut clients = Vec::new();
-    for k in 0..50 {
-        let (ws, _) = tokio_tungstenite::connect_async(url.as_str()).await.unwrap();
-        let received = received.clone();
-        clients.push(tokio::spawn(async move {
-            let mut ws = ws;
-            if k < 10 {
-                // a stalled tab: keeps the connection, never reads
-                tokio::time::sleep(Duration::from_secs(3600)).await;
-            }
-            while let Some(Ok(m)) = ws.next().await {
-                if let Message::Binary(b) = m {
-                    received.fetch_add(b.len() as u64, std::sync::atomic::Ordering::Relaxed);
+    let (mut none, mut fifty, mut rss) = (Vec::new(), Vec::new(), Vec::new());
+    let (rss_start, _) = rss_kb();
+    for _round in 0..3 {
+        none.push(step_ms(&srv, &id, window).await);
+        let mut clients = Vec::new();
+        for k in 0..50 {
+            let (ws, _) = tokio_tungstenite::connect_async(url.as_str()).await.unwrap();
+            let received = received.clone();
+            clients.push(tokio::spawn(async move {
+                let mut ws = ws;
+                if k < 10 {
+                    // a stalled tab: keeps the connection, never reads
+                    tokio::time::sleep(Duration::from_secs(3600)).await;
                 }
-            }
-        }));
+                while let Some(Ok(m)) = ws.next().await {
+                    if let Message::Binary(b) = m {
+                        received.fetch_add(b.len() as u64, std::sync::atomic::Ordering::Relaxed);
+                    }
+                }
+            }));
+        }
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        fifty.push(step_ms(&srv, &id, window).await);
+        rss.push(rss_kb().0);
+        for c in &clients {
+            c.abort();
+        }
+        tokio::time::sleep(Duration::from_secs(1)).await;
     }
-    tokio::time::sleep(Duration::from_secs(2)).await;
-    let fifty = step_ms(&srv, &id, window).await;
-    let (rss1, _) = rss_kb();
-    let fifty_b = step_ms(&srv, &id, window).await;
-    let (rss2, hwm) = rss_kb();
-    for c in &clients {
-        c.abort();
-    }
-    tokio::time::sleep(Duration::from_secs(2)).await;
-    let none_b = step_ms(&srv, &id, window).await;
-    let none = 0.5 * (none_a + none_b);
-    let with = 0.5 * (fifty + fifty_b);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (none_ms, with) = (mean(&none), mean(&fifty));
     let mb = received.load(std::sync::atomic::Ordering::Relaxed) as f64 / 1e6;
     println!(
-        "128x128, 1 solver thread: step {none_a:.2} / {none_b:.2} ms with no subscriber, {fifty:.2} / {fifty_b:.2} ms with 50 ({:+.1}%); {mb:.1} MB of frames read by the 40 reading clients; RSS {rss0} kB before, {rss1} / {rss2} kB with 50 (peak {hwm} kB)",
-        100.0 * (with / none - 1.0)
+        "128x128, 1 solver thread, {window} s windows interleaved: step ms with no subscriber {none:.2?}, with 50 {fifty:.2?} (means {none_ms:.2} / {with:.2}, {:+.1}%); {mb:.1} MB of frames read by the 40 reading clients; VmRSS {rss_start} kB at the start, {rss:?} kB at the end of each 50-subscriber window",
+        100.0 * (with / none_ms - 1.0)
     );
+    let rss2 = *rss.last().unwrap();
+    let rss0 = rss_start;
     let _ = srv.http.delete(srv.url(&format!("/v1/jobs/{id}"))).send().await;
     srv.stop().await;
     assert!(mb > 1.0, "the subscribers received only {mb} MB");
-    assert!(with < 1.05 * none, "step time {with:.2} ms with 50 subscribers against {none:.2} ms");
+    assert!(with < 1.05 * none_ms, "step time {with:.2} ms with 50 subscribers against {none_ms:.2} ms");
     assert!(rss2 < rss0 + 64 * 1024, "RSS grew from {rss0} to {rss2} kB");
 }

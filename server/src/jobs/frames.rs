@@ -28,6 +28,10 @@ pub const U8_LEVELS: f32 = 254.0;
 pub const DEFAULT_EVERY_MS: u64 = 1000;
 /// Accepted range of `every_ms` (at most 50 frames per second).
 pub const EVERY_MS_RANGE: std::ops::RangeInclusive<u64> = 20..=3_600_000;
+/// Largest share of the solver's wall time spent rendering frames: after a render that took
+/// `c`, the next one waits at least `c / MAX_SOLVER_SHARE`, whatever the subscribers ask
+/// (on large grids they get fewer frames than asked rather than a slower run).
+pub const MAX_SOLVER_SHARE: f64 = 0.015;
 /// Accepted range of `every_steps`.
 pub const EVERY_STEPS_RANGE: std::ops::RangeInclusive<u64> = 1..=1_000_000_000;
 
@@ -264,8 +268,8 @@ pub struct Frames {
     min_ms: AtomicU64,
     /// A new or changed subscriber: render at the next step.
     urgent: AtomicBool,
-    /// Step and time of the last rendered frame (touched by the solver thread only).
-    last: Mutex<Option<(u64, Instant)>>,
+    /// Step, time and cost of the last rendered frame (touched by the solver thread only).
+    last: Mutex<Option<(u64, Instant, Duration)>>,
     slot: watch::Sender<Option<Arc<Frame>>>,
 }
 
@@ -293,23 +297,29 @@ impl Frames {
         }
         let now = Instant::now();
         let mut last = super::lock(&self.last);
-        let urgent = self.urgent.swap(false, Ordering::Relaxed);
-        let due = urgent
-            || match *last {
-                None => true,
-                Some((s0, t0)) => {
-                    let n = self.min_steps.load(Ordering::Relaxed);
-                    let m = self.min_ms.load(Ordering::Relaxed);
-                    step.saturating_sub(s0) >= n
-                        || now.duration_since(t0) >= Duration::from_millis(m)
-                }
-            };
+        let due = match *last {
+            None => true,
+            Some((s0, t0, cost)) => {
+                let since = now.duration_since(t0);
+                // the budget holds even for new subscribers (a client reconnecting in a loop
+                // cannot make the solver render every step)
+                let within_budget = since.as_secs_f64() * MAX_SOLVER_SHARE >= cost.as_secs_f64();
+                let n = self.min_steps.load(Ordering::Relaxed);
+                let m = self.min_ms.load(Ordering::Relaxed);
+                within_budget
+                    && (self.urgent.load(Ordering::Relaxed)
+                        || step.saturating_sub(s0) >= n
+                        || since >= Duration::from_millis(m))
+            }
+        };
         if !due {
             return;
         }
-        *last = Some((step, now));
+        self.urgent.store(false, Ordering::Relaxed);
+        let frame = render();
+        *last = Some((step, now, now.elapsed()));
         drop(last);
-        self.slot.send_replace(Some(Arc::new(render())));
+        self.slot.send_replace(Some(Arc::new(frame)));
     }
 
     /// Register a subscriber; the frames stop being rendered for it when the handle drops.
@@ -471,6 +481,8 @@ mod tests {
         let a = frames.subscribe(req(Some(10), None));
         let b = frames.subscribe(req(Some(4), None));
         for step in 1..=21 {
+            // steps of 2 ms: far longer than a render / MAX_SOLVER_SHARE
+            std::thread::sleep(Duration::from_millis(2));
             frames.offer(step, || {
                 renders += 1;
                 Frame::from_fields(&fields(step, vec![1.0]))
@@ -488,11 +500,33 @@ mod tests {
         assert_eq!(renders, 6);
     }
 
+    #[test]
+    fn an_expensive_render_waits_for_its_budget() {
+        let frames = Arc::new(Frames::default());
+        let _sub = frames.subscribe(req(Some(1), None));
+        let mut renders = 0;
+        let t0 = Instant::now();
+        let mut step = 0;
+        // a 2 ms render may run at most once per 2 / MAX_SOLVER_SHARE = 133 ms
+        while t0.elapsed() < Duration::from_millis(300) {
+            step += 1;
+            frames.offer(step, || {
+                renders += 1;
+                std::thread::sleep(Duration::from_millis(2));
+                Frame::from_fields(&fields(step, vec![1.0]))
+            });
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(step > 50, "{step} steps");
+        assert!((2..=3).contains(&renders), "{renders} renders in 300 ms");
+    }
+
     #[tokio::test]
     async fn a_slow_subscriber_gets_only_the_latest_frame() {
         let frames = Arc::new(Frames::default());
         let mut sub = frames.subscribe(req(Some(1), None));
         for step in 1..=50 {
+            std::thread::sleep(Duration::from_millis(2));
             frames.offer(step, || Frame::from_fields(&fields(step, vec![step as f64])));
         }
         let b = sub.next().await.unwrap();
