@@ -20,7 +20,9 @@ const INSTALL: &str = "the browser tests need Debian's chromium and chromium-dri
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn run(test: impl std::future::Future<Output = ()>) {
-    let _guard = SERIAL.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let _guard = SERIAL
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -97,7 +99,8 @@ impl Browser {
         let url = format!("http://127.0.0.1:{port}");
         let t0 = Instant::now();
         let client = loop {
-            let mut b = ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new());
+            let mut b =
+                ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new());
             b.capabilities(caps.clone());
             match b.connect(&url).await {
                 Ok(c) => break c,
@@ -105,7 +108,10 @@ impl Browser {
                     let _ = e;
                     tokio::time::sleep(Duration::from_millis(200)).await;
                 }
-                Err(e) => panic!("no WebDriver session from {}: {e}. {INSTALL}", driver_bin.display()),
+                Err(e) => panic!(
+                    "no WebDriver session from {}: {e}. {INSTALL}",
+                    driver_bin.display()
+                ),
             }
         };
         client
@@ -145,7 +151,9 @@ impl Browser {
                 let status = self
                     .js("var s = document.getElementById('status'); return s ? s.textContent : null;")
                     .await;
-                panic!("timed out after {timeout:?} waiting for {what} (`{script}`); status {status}, page errors {errors}");
+                panic!(
+                    "timed out after {timeout:?} waiting for {what} (`{script}`); status {status}, page errors {errors}"
+                );
             }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
@@ -153,7 +161,16 @@ impl Browser {
 
     async fn no_page_errors(&self) {
         let errors = self.js("return window.__mlempErrors;").await;
-        assert_eq!(errors, json!([]), "console errors on {}", self.client.current_url().await.map(|u| u.to_string()).unwrap_or_default());
+        assert_eq!(
+            errors,
+            json!([]),
+            "console errors on {}",
+            self.client
+                .current_url()
+                .await
+                .map(|u| u.to_string())
+                .unwrap_or_default()
+        );
     }
 
     /// Save a screenshot under target/browser-test/ and return the number of distinct colours.
@@ -193,7 +210,9 @@ fn distinct_colours(png_bytes: &[u8]) -> usize {
 
 /// Fill the first override row with `path` = `value`, adding rows as needed.
 async fn set_override(b: &Browser, index: usize, path: &str, value: &str) {
-    let rows = b.js("return document.querySelectorAll('.override').length;").await;
+    let rows = b
+        .js("return document.querySelectorAll('.override').length;")
+        .await;
     if rows.as_u64().unwrap_or(0) as usize <= index {
         b.client
             .find(Locator::Id("add-override"))
@@ -205,13 +224,19 @@ async fn set_override(b: &Browser, index: usize, path: &str, value: &str) {
     }
     let p = b
         .client
-        .find(Locator::Css(&format!(".override:nth-of-type({}) .ovr-path", index + 1)))
+        .find(Locator::Css(&format!(
+            ".override:nth-of-type({}) .ovr-path",
+            index + 1
+        )))
         .await
         .expect("override path input");
     p.send_keys(path).await.expect("type path");
     let v = b
         .client
-        .find(Locator::Css(&format!(".override:nth-of-type({}) .ovr-value", index + 1)))
+        .find(Locator::Css(&format!(
+            ".override:nth-of-type({}) .ovr-value",
+            index + 1
+        )))
         .await
         .expect("override value input");
     v.send_keys(value).await.expect("type value");
@@ -291,7 +316,10 @@ fn the_quick_start_cavity_runs_live_in_the_page_and_ends_with_probe_plots() {
         .await;
         let (img2, step2) = canvas_state(&b).await;
         assert!(step2 > step1);
-        assert_ne!(img1, img2, "the canvas of step {step2} equals that of step {step1}");
+        assert_ne!(
+            img1, img2,
+            "the canvas of step {step2} equals that of step {step1}"
+        );
         let running_colours = b.screenshot("running-cavity.png").await;
         assert!(
             running_colours > 50,
@@ -299,7 +327,9 @@ fn the_quick_start_cavity_runs_live_in_the_page_and_ends_with_probe_plots() {
         );
         b.until(
             "more residual points",
-            &format!("Number(document.getElementById('plot-residual').dataset.points) > {residual1}"),
+            &format!(
+                "Number(document.getElementById('plot-residual').dataset.points) > {residual1}"
+            ),
             Duration::from_secs(120),
         )
         .await;
@@ -385,7 +415,10 @@ fn an_invalid_override_shows_its_error_next_to_the_field_it_names() {
                 Duration::from_secs(5),
             )
             .await;
-        assert!(mu.as_str().unwrap_or_default().contains("/fluid/viscosity"), "{mu}");
+        assert!(
+            mu.as_str().unwrap_or_default().contains("/fluid/viscosity"),
+            "{mu}"
+        );
         // still on the form, the invalid value marked for assistive technology
         assert_eq!(b.js("return location.pathname;").await, "/");
         assert_eq!(
@@ -462,7 +495,8 @@ fn with_a_token_the_page_signs_in_watches_over_the_subprotocol_and_cancels() {
         )
         .await;
         assert_eq!(
-            b.js("return document.getElementById('cancel').disabled;").await,
+            b.js("return document.getElementById('cancel').disabled;")
+                .await,
             true
         );
         b.no_page_errors().await;

@@ -62,7 +62,10 @@ async fn a_subscriber_gets_throttled_binary_frames_of_the_field_it_asks_for_and_
         assert_eq!(b.len(), 56 + 4 * 24 * 24);
         assert!(t > 0.0 && min >= 0.0 && max > min, "{t} {min} {max}");
         if let Some(s0) = last_step {
-            assert!(step >= s0 + 5, "frames at steps {s0} and {step}: fewer than 5 apart");
+            assert!(
+                step >= s0 + 5,
+                "frames at steps {s0} and {step}: fewer than 5 apart"
+            );
         }
         last_step = Some(step);
     }
@@ -112,7 +115,10 @@ async fn a_subscriber_gets_throttled_binary_frames_of_the_field_it_asks_for_and_
 async fn a_bad_frame_query_is_a_400_naming_the_parameter() {
     let srv = TestServer::start().await;
     let id = srv.submit_ok(&long_cavity(8)).await;
-    let url = format!("{}/v1/jobs/{id}/events?frames=speed&every_ms=1", srv.ws_base);
+    let url = format!(
+        "{}/v1/jobs/{id}/events?frames=speed&every_ms=1",
+        srv.ws_base
+    );
     match tokio_tungstenite::connect_async(url).await {
         Err(tokio_tungstenite::tungstenite::Error::Http(r)) => {
             assert_eq!(r.status().as_u16(), 400);
@@ -123,7 +129,11 @@ async fn a_bad_frame_query_is_a_400_naming_the_parameter() {
         }
         other => panic!("expected a 400, got {other:?}"),
     }
-    let _ = srv.http.delete(srv.url(&format!("/v1/jobs/{id}"))).send().await;
+    let _ = srv
+        .http
+        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .send()
+        .await;
     srv.stop().await;
 }
 
@@ -289,7 +299,9 @@ fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
         rt.block_on(async {
             let mut n = 0;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
-                if let Ok(Some(_)) = tokio::time::timeout(Duration::from_millis(100), sub.next()).await {
+                if let Ok(Some(_)) =
+                    tokio::time::timeout(Duration::from_millis(100), sub.next()).await
+                {
                     n += 1;
                 }
             }
@@ -341,7 +353,9 @@ async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bound
         none.push(step_ms(&srv, &id, window).await);
         let mut clients = Vec::new();
         for k in 0..50 {
-            let (ws, _) = tokio_tungstenite::connect_async(url.as_str()).await.unwrap();
+            let (ws, _) = tokio_tungstenite::connect_async(url.as_str())
+                .await
+                .unwrap();
             let received = received.clone();
             clients.push(tokio::spawn(async move {
                 let mut ws = ws;
@@ -373,9 +387,16 @@ async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bound
     );
     let rss2 = *rss.last().unwrap();
     let rss0 = rss_start;
-    let _ = srv.http.delete(srv.url(&format!("/v1/jobs/{id}"))).send().await;
+    let _ = srv
+        .http
+        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .send()
+        .await;
     srv.stop().await;
     assert!(mb > 1.0, "the subscribers received only {mb} MB");
-    assert!(with < 1.05 * none_ms, "step time {with:.2} ms with 50 subscribers against {none_ms:.2} ms");
+    assert!(
+        with < 1.05 * none_ms,
+        "step time {with:.2} ms with 50 subscribers against {none_ms:.2} ms"
+    );
     assert!(rss2 < rss0 + 64 * 1024, "RSS grew from {rss0} to {rss2} kB");
 }

@@ -350,7 +350,8 @@ impl Frames {
         let min_ms = d.requests.values().filter_map(|r| r.every_ms).min();
         self.min_steps
             .store(min_steps.unwrap_or(u64::MAX), Ordering::Relaxed);
-        self.min_ms.store(min_ms.unwrap_or(u64::MAX), Ordering::Relaxed);
+        self.min_ms
+            .store(min_ms.unwrap_or(u64::MAX), Ordering::Relaxed);
         self.subscribers.store(d.requests.len(), Ordering::Relaxed);
         self.urgent.store(true, Ordering::Relaxed);
     }
@@ -527,7 +528,9 @@ mod tests {
         let mut sub = frames.subscribe(req(Some(1), None));
         for step in 1..=50 {
             std::thread::sleep(Duration::from_millis(2));
-            frames.offer(step, || Frame::from_fields(&fields(step, vec![step as f64])));
+            frames.offer(step, || {
+                Frame::from_fields(&fields(step, vec![step as f64]))
+            });
         }
         let b = sub.next().await.unwrap();
         assert_eq!(u64::from_le_bytes(b[8..16].try_into().unwrap()), 50);

@@ -12,17 +12,17 @@
 
 use crate::app::AppState;
 use crate::error::{ApiError, ApiResult, Problem};
-use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::frames::{
     DEFAULT_EVERY_MS, EVERY_MS_RANGE, EVERY_STEPS_RANGE, Encoding, FieldName, FrameRequest,
     FrameSubscription,
 };
+use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
 use crate::time::now_ms;
+use axum::extract::rejection::QueryRejection;
 use axum::extract::ws::{
     CloseFrame, Message, WebSocket, WebSocketUpgrade, rejection::WebSocketUpgradeRejection,
 };
-use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::Response;
@@ -30,8 +30,8 @@ use futures_util::{SinkExt, StreamExt};
 use serde::Deserialize;
 use std::sync::Arc;
 use std::time::Duration;
-use utoipa::IntoParams;
 use tokio::sync::broadcast::error::RecvError;
+use utoipa::IntoParams;
 
 /// The websocket subprotocol of this API (a client that offers subprotocols must offer it).
 pub const SUBPROTOCOL: &str = "mlemp.v1";
@@ -186,7 +186,8 @@ fn base64url_decode(s: &str) -> Option<Vec<u8>> {
 /// 44 f32 dy; 48 the field name, zero-padded to a multiple of 4; then nx*ny row-major values
 /// (`value[j*nx+i]`, cell centres): f32 (NaN = solid) or u8 levels
 /// `round(254 (v - min) / (max - min))` (255 = solid). Only the latest frame is kept: a slow
-/// client skips frames. An invalid text message closes the socket with code 1008 and the reason.
+/// client skips frames. Rendering is capped at 1.5% of the solver's time, so on large grids
+/// frames can come less often than asked. An invalid text message closes the socket with code 1008 and the reason.
 ///
 /// **Authentication from a browser.** Offer the subprotocols `mlemp.v1` and
 /// `mlemp.bearer.<base64url(token)>` (no padding); the server selects `mlemp.v1`. A client that
@@ -234,11 +235,9 @@ pub async fn events(
         .protocols([SUBPROTOCOL])
         .on_upgrade(move |socket| async move {
             let span = tracing::info_span!("events");
-            let _ = tracing::Instrument::instrument(
-                stream(socket, sub, jobs, shutdown, frames),
-                span,
-            )
-            .await;
+            let _ =
+                tracing::Instrument::instrument(stream(socket, sub, jobs, shutdown, frames), span)
+                    .await;
         }))
 }
 
@@ -410,18 +409,26 @@ mod tests {
 
     #[test]
     fn frame_requests_name_the_bad_parameter() {
-        assert!(frame_request("temperature", None, None, None)
-            .unwrap_err()
-            .starts_with("frames:"));
-        assert!(frame_request("speed", Some("f16"), None, None)
-            .unwrap_err()
-            .starts_with("encoding:"));
-        assert!(frame_request("speed", None, Some(5), None)
-            .unwrap_err()
-            .starts_with("every_ms:"));
-        assert!(frame_request("speed", None, None, Some(0))
-            .unwrap_err()
-            .starts_with("every_steps:"));
+        assert!(
+            frame_request("temperature", None, None, None)
+                .unwrap_err()
+                .starts_with("frames:")
+        );
+        assert!(
+            frame_request("speed", Some("f16"), None, None)
+                .unwrap_err()
+                .starts_with("encoding:")
+        );
+        assert!(
+            frame_request("speed", None, Some(5), None)
+                .unwrap_err()
+                .starts_with("every_ms:")
+        );
+        assert!(
+            frame_request("speed", None, None, Some(0))
+                .unwrap_err()
+                .starts_with("every_steps:")
+        );
         let r = frame_request("pressure", None, None, None).unwrap();
         assert_eq!(
             (r.field, r.encoding, r.every_ms, r.every_steps),

@@ -131,10 +131,12 @@ async fn case(Path(name): Path<String>) -> Result<Response, ApiError> {
 /// Ghia, Ghia & Shin (1982) centrelines at `re`: `{label, u: {coord, value}, v: {coord, value}}`
 /// (u(y) on x = 0.5, v(x) on y = 0.5, lid speed 1).
 async fn ghia(Path(re): Path<String>) -> Result<Response, ApiError> {
-    let table = re
-        .parse::<u32>()
-        .ok()
-        .and_then(|re| Some((mlemp_core::reference::ghia(re, 'u')?, mlemp_core::reference::ghia(re, 'v')?)));
+    let table = re.parse::<u32>().ok().and_then(|re| {
+        Some((
+            mlemp_core::reference::ghia(re, 'u')?,
+            mlemp_core::reference::ghia(re, 'v')?,
+        ))
+    });
     let (u, v) = table.ok_or_else(|| ApiError::not_found("Ghia et al. (1982) table at this Re"))?;
     Ok(axum::Json(serde_json::json!({
         "label": "Ghia et al. 1982",
@@ -150,7 +152,12 @@ mod tests {
 
     #[test]
     fn the_page_loads_only_embedded_assets() {
-        for src in ["/assets/errors.js", "/assets/plot.js", "/assets/app.js", "/assets/app.css"] {
+        for src in [
+            "/assets/errors.js",
+            "/assets/plot.js",
+            "/assets/app.js",
+            "/assets/app.css",
+        ] {
             assert!(INDEX_HTML.contains(src), "index.html does not load {src}");
             let name = src.trim_start_matches("/assets/");
             assert!(ASSETS.iter().any(|a| a.name == name));
