@@ -232,7 +232,10 @@ fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
         let quiet = |steps| Offering { frames: None, steps, done: 0, offer_s: 0.0, rendered: 0 };
         sim.run(&mut quiet(3)); // warm-up
         let t0 = Instant::now();
-        let f = (0..5).map(|_| sim.fields()).last().unwrap();
+        let mut f = sim.fields();
+        for _ in 1..5 {
+            f = sim.fields();
+        }
         let fields_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
         let t0 = Instant::now();
         for _ in 0..5 {
@@ -323,13 +326,46 @@ fn rss_kb() -> (u64, u64) {
     (get("VmRSS:"), get("VmHWM:"))
 }
 
-/// Mean step time over `secs` of a running job, from its progress (ms per step).
-async fn step_ms(srv: &TestServer, id: &str, secs: u64) -> f64 {
+/// CPU seconds (user + system) of this process's threads: (the solver thread `mlemp-w0-t0`,
+/// all threads), from /proc.
+fn cpu_s() -> (f64, f64) {
+    let stat = |path: &std::path::Path| -> f64 {
+        let s = std::fs::read_to_string(path).unwrap_or_default();
+        let rest = s.rfind(')').map_or("", |k| &s[k + 2..]);
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+        (tick(11) + tick(12)) / 100.0
+    };
+    let mut solver = 0.0;
+    for e in std::fs::read_dir("/proc/self/task")
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let comm = std::fs::read_to_string(e.path().join("comm")).unwrap_or_default();
+        if comm.trim() == "mlemp-w0-t0" {
+            solver = stat(&e.path().join("stat"));
+        }
+    }
+    (solver, stat(std::path::Path::new("/proc/self/stat")))
+}
+
+/// Over `secs` of a running job: mean wall ms per step (from its progress), the solver
+/// thread's CPU ms per step, and the CPU share (of one core) of every other thread.
+async fn step_ms(srv: &TestServer, id: &str, secs: u64) -> (f64, f64, f64) {
     let s0 = srv.job(id).await["progress"]["step"].as_u64().unwrap();
+    let (c0, all0) = cpu_s();
     let t0 = Instant::now();
     tokio::time::sleep(Duration::from_secs(secs)).await;
     let s1 = srv.job(id).await["progress"]["step"].as_u64().unwrap();
-    1e3 * t0.elapsed().as_secs_f64() / (s1 - s0).max(1) as f64
+    let (c1, all1) = cpu_s();
+    let wall = t0.elapsed().as_secs_f64();
+    let steps = (s1 - s0).max(1) as f64;
+    (
+        1e3 * wall / steps,
+        1e3 * (c1 - c0) / steps,
+        ((all1 - all0) - (c1 - c0)) / wall,
+    )
 }
 
 /// 50 browser-style subscribers (frames of speed, u8, every 500 ms, as the job page asks; 10
@@ -378,12 +414,17 @@ async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bound
         }
         tokio::time::sleep(Duration::from_secs(1)).await;
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let (none_ms, with) = (mean(&none), mean(&fifty));
+    let mean = |v: &[(f64, f64, f64)], k: usize| {
+        v.iter().map(|x| [x.0, x.1, x.2][k]).sum::<f64>() / v.len() as f64
+    };
+    let (none_ms, with) = (mean(&none, 0), mean(&fifty, 0));
+    let (none_cpu, with_cpu) = (mean(&none, 1), mean(&fifty, 1));
+    let (none_rest, with_rest) = (mean(&none, 2), mean(&fifty, 2));
     let mb = received.load(std::sync::atomic::Ordering::Relaxed) as f64 / 1e6;
     println!(
-        "128x128, 1 solver thread, {window} s windows interleaved: step ms with no subscriber {none:.2?}, with 50 {fifty:.2?} (means {none_ms:.2} / {with:.2}, {:+.1}%); {mb:.1} MB of frames read by the 40 reading clients; VmRSS {rss_start} kB at the start, {rss:?} kB at the end of each 50-subscriber window",
-        100.0 * (with / none_ms - 1.0)
+        "128x128, 1 solver thread, {window} s windows interleaved, (wall ms/step, solver CPU ms/step, other threads' CPU in cores): no subscriber {none:.2?}, 50 subscribers {fifty:.2?}; means: wall {none_ms:.2} / {with:.2} ms ({:+.1}%), solver CPU {none_cpu:.2} / {with_cpu:.2} ms ({:+.1}%), other threads {none_rest:.2} / {with_rest:.2} cores; {mb:.1} MB of frames read by the 40 reading clients; VmRSS {rss_start} kB at the start, {rss:?} kB at the end of each 50-subscriber window",
+        100.0 * (with / none_ms - 1.0),
+        100.0 * (with_cpu / none_cpu - 1.0)
     );
     let rss2 = *rss.last().unwrap();
     let rss0 = rss_start;
