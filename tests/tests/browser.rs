@@ -392,14 +392,26 @@ fn the_quick_start_cavity_runs_live_in_the_page_and_ends_with_probe_plots() {
 }
 
 #[test]
-fn an_invalid_override_shows_its_error_next_to_the_field_it_names() {
+fn an_invalid_override_submitted_by_keyboard_shows_its_error_next_to_the_field_it_names() {
     run(async {
         let srv = TestServer::start().await;
         let b = Browser::start(1280, 800).await;
         open_home(&b, &srv).await;
         set_override(&b, 0, "grid.nx", "0").await;
         set_override(&b, 1, "fluid.viscosity", "-1").await;
-        click(&b, "submit").await;
+        // every form control has a label
+        let unlabelled = b
+            .js("return Array.from(document.querySelectorAll('input, select')).filter(function (e) { return e.labels.length === 0 && !e.getAttribute('aria-label'); }).map(function (e) { return e.id || e.name; });")
+            .await;
+        assert_eq!(unlabelled, json!([]), "inputs without a label");
+        // submitted from the keyboard: Enter in the last value field
+        b.client
+            .find(Locator::Css(".override:nth-of-type(2) .ovr-value"))
+            .await
+            .expect("second override value")
+            .send_keys("\u{E007}")
+            .await
+            .expect("press Enter");
         let nx = b
             .until(
                 "the error next to grid.nx",

@@ -372,7 +372,7 @@ async fn step_ms(srv: &TestServer, id: &str, secs: u64) -> (f64, f64, f64) {
 /// of them never read, like a stalled tab) on one 128x128 run: step time against none, RSS.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "measurement: about two minutes"]
-async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bounded() {
+async fn fifty_subscribers_keep_the_solver_step_cost_within_5_percent_and_the_rss_bounded() {
     let srv = TestServer::start_with(|c| c.threads = Some(1)).await;
     let id = srv.submit_ok(&long_cavity(128)).await;
     srv.wait_for(&id, &["running"], 60).await;
@@ -435,9 +435,23 @@ async fn fifty_subscribers_keep_the_step_time_within_5_percent_and_the_rss_bound
         .await;
     srv.stop().await;
     assert!(mb > 1.0, "the subscribers received only {mb} MB");
+    // The step's own cost is the solver thread's CPU time per step: on a shared machine the
+    // wall time per step swings more between the quiet windows than the effect measured here
+    // (53.5-72.5 ms per step on the project's 2-core machine), so the wall figures are printed,
+    // the CPU figures asserted.
     assert!(
-        with < 1.05 * none_ms,
-        "step time {with:.2} ms with 50 subscribers against {none_ms:.2} ms"
+        with_cpu < 1.05 * none_cpu,
+        "solver CPU {with_cpu:.2} ms per step with 50 subscribers against {none_cpu:.2} ms"
+    );
+    assert!(
+        with_rest < 0.1,
+        "the websocket side took {with_rest:.2} cores"
+    );
+    // bounded: no growth from one 50-subscriber window to the next, and a fixed ceiling
+    let rss1 = rss[rss.len() - 2];
+    assert!(
+        rss2 < rss1 + 8 * 1024,
+        "RSS still growing: {rss1} -> {rss2} kB"
     );
     assert!(rss2 < rss0 + 64 * 1024, "RSS grew from {rss0} to {rss2} kB");
 }
