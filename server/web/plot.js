@@ -74,7 +74,9 @@
       : ticks(y0, y1, 4);
     // within less than two decades, log ticks fall between powers of ten
     var fine = opts.log && yt.length < 2;
-    if (fine) { yt = ticks(y0, y1, 3); }
+    if (fine) {
+      yt = ticks(Math.pow(10, y0), Math.pow(10, y1), 3).filter(function (v) { return v > 0; }).map(Math.log10);
+    }
     yt.forEach(function (t) {
       var Y = py(t);
       ctx.beginPath(); ctx.moveTo(m.l - 4, Y); ctx.lineTo(m.l, Y); ctx.stroke();
