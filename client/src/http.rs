@@ -150,7 +150,7 @@ fn status_error(status: reqwest::StatusCode, text: &str) -> ApiError {
     match (s, problem) {
         (401 | 403, _) => ApiError::Auth(s, detail),
         (422, p) => ApiError::Invalid(detail, p.map(|p| p.errors).unwrap_or_default()),
-        (_, Some(p)) => ApiError::Status(s, p.code, detail),
+        (_, Some(p)) => ApiError::Status(s, p.code.to_string(), detail),
         (_, None) => ApiError::Status(
             s,
             status.canonical_reason().unwrap_or("error").to_string(),

@@ -545,8 +545,8 @@ fn study_with_a_server_submits_every_variant_and_records_its_outcome() {
 }
 
 #[test]
-fn delete_on_a_server_where_delete_cancels_says_the_job_is_still_there() {
-    // today's in-process server: DELETE cancels, the job stays
+fn delete_of_an_unfinished_job_is_refused_with_the_way_out() {
+    // DELETE removes finished jobs only: a queued or running job answers 409
     let srv = Srv::start(|_| {});
     let o = bin()
         .args(["submit", "cases/cavity-re100.json"])
@@ -562,7 +562,7 @@ fn delete_on_a_server_where_delete_cancels_says_the_job_is_still_there() {
         .expect("spawn");
     assert_eq!(o.status.code(), Some(6), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains(&format!("job {id} is still there (now ")),
+        String::from_utf8_lossy(&o.stderr).contains(&format!("cancel it first with `mlemp-client cancel {id}`")),
         "{}",
         text(&o)
     );

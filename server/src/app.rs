@@ -146,7 +146,10 @@ async fn auth(State(state): State<AppState>, req: Request, next: Next) -> Respon
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
             .and_then(bearer_token)
-            .is_some_and(|t| same(t.as_bytes(), token.as_bytes()));
+            .is_some_and(|t| same(t.as_bytes(), token.as_bytes()))
+            // a browser's websocket carries the token in a subprotocol (never in the URL)
+            || crate::routes::events::subprotocol_token(req.headers())
+                .is_some_and(|t| same(t.as_bytes(), token.as_bytes()));
         if !ok {
             return ApiError::unauthorized().into_response();
         }
@@ -191,6 +194,7 @@ pub fn router(state: AppState) -> Router {
     let mut app = public
         .merge(protected)
         .merge(docs)
+        .merge(crate::web::router())
         .fallback(not_found)
         .with_state(state.clone())
         .layer(RequestBodyTimeoutLayer::new(Duration::from_millis(

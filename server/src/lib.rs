@@ -20,6 +20,7 @@ pub mod serve;
 pub mod state;
 pub mod store;
 pub mod time;
+pub mod web;
 
 pub use app::openapi;
 pub use config::Config;

@@ -2,6 +2,7 @@
 //! that runs one job at a time), cancellation, live state and event fan-out, and recovery after
 //! a restart. Jobs are persisted through [`crate::store::Store`]; HTTP lives in `routes/`.
 
+pub mod frames;
 pub use crate::record as model;
 mod worker;
 
@@ -89,6 +90,8 @@ pub struct Live {
     snapshot: Mutex<Option<Arc<Snapshot>>>,
     want_snapshot: AtomicBool,
     snapshot_ready: Notify,
+    /// The latest live field frame (websocket subscribers).
+    pub frames: Arc<frames::Frames>,
 }
 
 #[derive(Debug)]
@@ -113,6 +116,7 @@ impl Live {
             snapshot: Mutex::new(None),
             want_snapshot: AtomicBool::new(false),
             snapshot_ready: Notify::new(),
+            frames: Arc::default(),
         })
     }
 
