@@ -562,7 +562,8 @@ fn delete_of_an_unfinished_job_is_refused_with_the_way_out() {
         .expect("spawn");
     assert_eq!(o.status.code(), Some(6), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains(&format!("cancel it first with `mlemp-client cancel {id}`")),
+        String::from_utf8_lossy(&o.stderr)
+            .contains(&format!("cancel it first with `mlemp-client cancel {id}`")),
         "{}",
         text(&o)
     );

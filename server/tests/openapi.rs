@@ -60,3 +60,42 @@ fn openapi_is_3_1_with_bearer_security() {
     );
     assert!(api["paths"]["/healthz"]["get"].get("security").is_none());
 }
+
+/// The committed document's request body for `POST /v1/jobs` is the full scene schema: every
+/// shipped case validates against it (so a client generated from `openapi.json` can submit
+/// them), and a wrongly typed field does not.
+#[test]
+fn every_shipped_case_validates_as_the_submit_request_body() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let api: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("openapi/openapi.json")).expect("openapi.json"),
+    )
+    .expect("json");
+    let body =
+        &api["paths"]["/v1/jobs"]["post"]["requestBody"]["content"]["application/json"]["schema"];
+    assert_eq!(body["$ref"], "#/components/schemas/Scene", "{body}");
+    let schema = serde_json::json!({
+        "$ref": "#/components/schemas/Scene",
+        "components": api["components"].clone(),
+    });
+    let validator = jsonschema::validator_for(&schema).expect("a valid JSON schema");
+    let mut n = 0;
+    for entry in std::fs::read_dir(root.join("cases")).expect("cases/") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let case: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).expect("read")).expect("json");
+        let errors: Vec<String> = validator
+            .iter_errors(&case)
+            .map(|e| e.to_string())
+            .collect();
+        assert!(errors.is_empty(), "{}: {errors:#?}", path.display());
+        n += 1;
+    }
+    assert!(n >= 18, "only {n} cases found");
+    assert!(!validator.is_valid(&serde_json::json!({"grid": {"nx": "many"}})));
+    assert!(!validator.is_valid(&serde_json::json!({"schemes": {"g2p": "nearest"}})));
+    assert!(!validator.is_valid(&serde_json::json!({"unknown_section": 1})));
+}

@@ -20,10 +20,10 @@ use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
 use crate::state::AppState;
 use crate::time::now_ms;
+use axum::extract::State;
 use axum::extract::ws::{
     CloseFrame, Message, WebSocket, WebSocketUpgrade, rejection::WebSocketUpgradeRejection,
 };
-use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::Response;
 use futures_util::{SinkExt, StreamExt};

@@ -98,7 +98,7 @@ fn accepted(job: Job, replayed: bool) -> Response {
 /// the same job (header `Idempotent-Replayed: true`); a different body with a used key is a 409.
 #[utoipa::path(
     post, path = "/v1/jobs", tag = "jobs",
-    request_body(content = Object, content_type = "application/json", description = "A scene (see cases/*.json)"),
+    request_body(content = mlemp_core::Scene, content_type = "application/json", description = "A scene (see cases/*.json); every field has a default. The gate (422) also applies the compatibility and magnitude rules of docs/scene-rules.md, which a JSON schema cannot express"),
     params(("Idempotency-Key" = Option<String>, Header, min_length = 1, max_length = 256, pattern = "^[\\x21-\\x7E]{1,256}$", description = "Makes retries safe: same key + same body -> same job. 1-256 visible ASCII characters")),
     responses(
         (status = 202, description = "Queued", body = Job, headers(("Location" = String, description = "The job's URL"))),
