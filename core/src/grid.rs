@@ -21,7 +21,10 @@ pub fn floor(x: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SideKind {
     /// No-slip wall moving tangentially at `tangential` (L/T).
-    Wall { tangential: f64 },
+    Wall {
+        /// Tangential wall speed, L/T.
+        tangential: f64,
+    },
     /// Prescribed inflow on a span of the side (no-slip wall at rest elsewhere on the side);
     /// the tangential velocity is zero along the whole side. The normal velocity of each face is
     /// in [`MacGrid::u_fixed`] / [`MacGrid::v_fixed`].
@@ -60,7 +63,12 @@ pub enum Nb {
     /// A known value (fixed face).
     Value(f64),
     /// A ghost `sign * centre + c` (no-slip mirror: sign -1, c = 2 U_wall; zero gradient: sign 1).
-    Ghost { sign: f64, c: f64 },
+    Ghost {
+        /// Factor on the centre value (-1 mirror, 1 zero gradient).
+        sign: f64,
+        /// Constant term, L/T.
+        c: f64,
+    },
 }
 
 /// How values beyond a wall are extrapolated when sampling a face field.
@@ -81,7 +89,9 @@ pub enum Ghost {
 /// [`PadStencil`] gives the same value to the last bit.
 #[derive(Debug, Clone, Default)]
 pub struct Padded {
+    /// u-faces with ghosts, `(ny + 2) x (nux + 2)`, L/T.
     pub u: Vec<f64>,
+    /// v-faces with ghosts, `(nvy + 2) x (nx + 2)`, L/T.
     pub v: Vec<f64>,
 }
 
@@ -89,8 +99,11 @@ pub struct Padded {
 /// and y (the same for u and v grids: +1 steps in x, + stride in y).
 #[derive(Debug, Clone, Copy)]
 pub struct PadStencil {
+    /// Index of the lower-left node in the padded array.
     pub k: usize,
+    /// Weight along x, in [0, 1].
     pub tx: f64,
+    /// Weight along y, in [0, 1].
     pub ty: f64,
 }
 
@@ -130,37 +143,54 @@ impl PadStencil {
 /// across it.
 #[derive(Debug, Clone, Copy)]
 pub struct Stencil {
+    /// First node along the face's own axis.
     pub a0: usize,
+    /// Second node along the face's own axis.
     pub a1: usize,
+    /// Weight of `a1` along the face's own axis.
     pub ta: f64,
+    /// First node across the face's axis (-1 or n for a ghost).
     pub b0: isize,
+    /// Weight of the second node across the face's axis.
     pub tb: f64,
 }
 
 /// The staggered grid and its boundary description.
 #[derive(Debug, Clone)]
 pub struct MacGrid {
+    /// Cells in x.
     pub nx: usize,
+    /// Cells in y.
     pub ny: usize,
+    /// Cell width dx, L.
     pub dx: f64,
+    /// Cell height dy, L.
     pub dy: f64,
+    /// Domain width `nx dx`, L.
     pub width: f64,
+    /// Domain height `ny dy`, L.
     pub height: f64,
     /// u-faces per row: nx (periodic x) or nx + 1.
     pub nux: usize,
     /// v-face rows: ny (periodic y) or ny + 1.
     pub nvy: usize,
+    /// Kind of the left side (x = 0).
     pub left: SideKind,
+    /// Kind of the right side (x = width).
     pub right: SideKind,
+    /// Kind of the bottom side (y = 0).
     pub bottom: SideKind,
+    /// Kind of the top side (y = height).
     pub top: SideKind,
     /// Solid flag per cell, index `j * nx + i`.
     pub solid: Vec<bool>,
     /// Role of each u-face (index `j * nux + i`) and v-face (index `j * nx + i`).
     pub u_kind: Vec<FaceKind>,
+    /// Role of each v-face (index `j * nx + i`).
     pub v_kind: Vec<FaceKind>,
     /// Prescribed normal velocity of fixed faces (0 on other faces), L/T.
     pub u_fixed: Vec<f64>,
+    /// Prescribed normal velocity of fixed v-faces (0 on other faces), L/T.
     pub v_fixed: Vec<f64>,
     /// Ghost sources of inactive faces: (face, source face); the ghost is -source (velocity,
     /// no-slip at a resting solid) or +source (increments). Faces without a source hold 0.
@@ -206,7 +236,9 @@ pub fn inflow_flux(profile: InflowProfile, mean: f64, from: f64, to: f64, a: f64
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{pointer}: {message}")]
 pub struct Unsupported {
+    /// JSON pointer of the offending scene member.
     pub pointer: String,
+    /// What is not supported there.
     pub message: String,
 }
 
@@ -565,10 +597,12 @@ impl MacGrid {
         ]
     }
 
+    /// True when the left and right sides are periodic.
     pub fn periodic_x(&self) -> bool {
         matches!(self.left, SideKind::Periodic)
     }
 
+    /// True when the bottom and top sides are periodic.
     pub fn periodic_y(&self) -> bool {
         matches!(self.bottom, SideKind::Periodic)
     }
@@ -583,6 +617,7 @@ impl MacGrid {
         self.nx * self.nvy
     }
 
+    /// Number of cells, `nx * ny`.
     pub fn n_cells(&self) -> usize {
         self.nx * self.ny
     }
@@ -681,6 +716,7 @@ impl MacGrid {
         }
     }
 
+    /// `y` wrapped into `[0, height)` when periodic in y, else unchanged, L.
     #[inline]
     pub fn wrap_y(&self, y: f64) -> f64 {
         if self.periodic_y() {

@@ -8,6 +8,8 @@
 //! drives [`step`] (one step as a pipeline of phases, scheme families resolved once) on the
 //! [`model`] state; [`output`] holds every record, field, metric and encoding.
 
+#![warn(missing_docs)]
+
 pub mod boundary;
 pub mod cholesky;
 pub mod geometry;

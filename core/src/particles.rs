@@ -12,9 +12,13 @@ use serde::{Deserialize, Serialize};
 /// Particle positions (L) and velocities (L/T).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
+    /// x positions, L.
     pub x: Vec<f64>,
+    /// y positions, L.
     pub y: Vec<f64>,
+    /// x velocities, L/T.
     pub u: Vec<f64>,
+    /// y velocities, L/T.
     pub v: Vec<f64>,
     /// Affine velocity of each particle (`transfer: apic`): `[du/dx, du/dy, dv/dx, dv/dy]`, 1/T.
     /// Zero (and unused) with the plain FLIP/PIC transfer. Absent in older checkpoints: use
@@ -59,6 +63,7 @@ impl PartialEq for Scratch {
 pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -74,14 +79,17 @@ impl SplitMix64 {
 }
 
 impl Particles {
+    /// Number of particles.
     pub fn len(&self) -> usize {
         self.x.len()
     }
 
+    /// True when there are no particles.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
 
+    /// Append a particle at (x, y), L, with velocity (u, v), L/T, and zero affine velocity.
     pub fn push(&mut self, x: f64, y: f64, u: f64, v: f64) {
         self.x.push(x);
         self.y.push(y);

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 pub struct Diagnostics {
+    /// Step number (1 for the first step).
     pub step: u64,
     /// Time after the step, T.
     pub t: f64,
@@ -34,10 +35,15 @@ pub struct Diagnostics {
     pub empty_cells: u64,
     /// Fraction of RBF stencils that fell back from the eps policy (null when no eps policy is used).
     pub eps_fallback_fraction: Option<f64>,
+    /// Wall-clock time of the viscous phase this step, ms.
     pub ms_viscous: f64,
+    /// Wall-clock time of the particle-to-grid transfer this step, ms.
     pub ms_p2g: f64,
+    /// Wall-clock time of the pressure projection this step, ms.
     pub ms_pressure: f64,
+    /// Wall-clock time of the grid-to-particle transfer this step, ms.
     pub ms_g2p: f64,
+    /// Wall-clock time of advection and particle management this step, ms.
     pub ms_particles: f64,
     /// Volume flux in through the inflows, L^2/T (null without open boundaries).
     #[serde(default)]
@@ -97,8 +103,11 @@ impl Diagnostics {
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
+    /// The run reached its stop condition.
     Succeeded,
+    /// The run stopped on an error; see [`Reason`].
     Failed,
+    /// The run was cancelled by the caller.
     Cancelled,
 }
 
@@ -124,21 +133,30 @@ pub enum Reason {
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum StopCause {
+    /// `stop.t_end` reached.
     EndTime,
+    /// The steady residual fell below its tolerance.
     Steady,
+    /// `stop.max_steps` reached.
     MaxSteps,
 }
 
 /// The outcome of `Simulation::run`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
+    /// How the run ended.
     pub status: Status,
+    /// Why it did not succeed (None when it did).
     pub reason: Option<Reason>,
     /// Stop cause of a successful run.
     pub stopped_by: Option<StopCause>,
+    /// Human-readable detail of the outcome.
     pub message: String,
+    /// Steps taken in total (the clock's iteration count).
     pub steps: u64,
+    /// Simulated time at the end, T.
     pub t: f64,
+    /// Wall-clock seconds spent in `run`, earlier runs of a resumed checkpoint included.
     pub wall_s: f64,
 }
 

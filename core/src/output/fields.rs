@@ -11,21 +11,32 @@ use serde::{Deserialize, Serialize};
 /// Geometry of the sampled fields.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GridInfo {
+    /// Cells in x.
     pub nx: usize,
+    /// Cells in y.
     pub ny: usize,
+    /// x of the domain's lower-left corner, L.
     pub x0: f64,
+    /// y of the domain's lower-left corner, L.
     pub y0: f64,
+    /// Cell width, L.
     pub dx: f64,
+    /// Cell height, L.
     pub dy: f64,
 }
 
 /// The cell-centred fields (each `nx * ny`, row-major).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct FieldSet {
+    /// x velocity at cell centres, L/T (NaN in solids).
     pub u: Vec<f64>,
+    /// y velocity at cell centres, L/T (NaN in solids).
     pub v: Vec<f64>,
+    /// Pressure at cell centres (NaN in solids).
     pub p: Vec<f64>,
+    /// Speed |u| at cell centres, L/T (NaN in solids).
     pub speed: Vec<f64>,
+    /// Vorticity dv/dx - du/dy at cell centres, 1/T (NaN in solids).
     pub vorticity: Vec<f64>,
 }
 
@@ -49,16 +60,21 @@ impl FieldSet {
 /// Fields at one instant (or a window mean), as on the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Fields {
+    /// Geometry of the fields.
     pub grid: GridInfo,
+    /// Time of the fields (end of the window when averaged), T.
     pub t: f64,
+    /// Step number of the fields.
     pub step: u64,
     /// True when these are the mean over `output.average_over`.
     #[serde(default)]
     pub averaged: bool,
+    /// The field values.
     pub fields: FieldSet,
 }
 
 impl GridInfo {
+    /// Geometry of `grid` (origin at 0, 0).
     pub fn of(grid: &MacGrid) -> GridInfo {
         GridInfo {
             nx: grid.nx,
@@ -136,6 +152,7 @@ pub struct CentreSampler<'a> {
 }
 
 impl<'a> CentreSampler<'a> {
+    /// A sampler of `f` on `grid`.
     pub fn new(grid: &'a MacGrid, f: &'a FieldSet) -> Self {
         CentreSampler { grid, f }
     }
@@ -239,10 +256,15 @@ impl<'a> CentreSampler<'a> {
 /// A sampled line probe.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ProbeResult {
+    /// x of each sample point, L.
     pub x: Vec<f64>,
+    /// y of each sample point, L.
     pub y: Vec<f64>,
+    /// x velocity at each point, L/T.
     pub u: Vec<f64>,
+    /// y velocity at each point, L/T.
     pub v: Vec<f64>,
+    /// Pressure at each point.
     pub p: Vec<f64>,
 }
 

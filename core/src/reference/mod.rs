@@ -47,6 +47,7 @@ pub fn durst_development_length(re_h: f64) -> f64 {
 pub struct Centreline {
     /// Coordinate along the line (y for u on x = 0.5, x for v on y = 0.5).
     pub coord: Vec<f64>,
+    /// Reference value at each coordinate.
     pub value: Vec<f64>,
     /// True where the point is one of the 15 interior points and not masked.
     pub used: Vec<bool>,

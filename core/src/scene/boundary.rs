@@ -7,18 +7,26 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Boundaries {
+    /// Condition on the top side (y = height).
     pub top: Boundary,
+    /// Condition on the bottom side (y = 0).
     pub bottom: Boundary,
+    /// Condition on the left side (x = 0).
     pub left: Boundary,
+    /// Condition on the right side (x = width).
     pub right: Boundary,
 }
 
 /// Which side of the domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Side {
+    /// x = 0.
     Left,
+    /// x = width.
     Right,
+    /// y = 0.
     Bottom,
+    /// y = height.
     Top,
 }
 
@@ -75,17 +83,22 @@ pub enum Boundary {
     /// No-slip wall moving tangentially with `velocity` ([u, v], L/T; the normal component
     /// must be zero). Default velocity: at rest.
     Wall {
+        /// Wall velocity [u, v], L/T.
         #[serde(default)]
         velocity: [f64; 2],
     },
     /// Prescribed inflow with mean speed `velocity` (L/T, into the domain) and a `uniform` or
     /// `parabolic` profile, optionally only on the span `[from, to]` of the side (L).
     Inflow {
+        /// Shape of the inflow profile (default: uniform).
         #[serde(default)]
         profile: InflowProfile,
+        /// Mean inflow speed, into the domain, L/T.
         velocity: f64,
+        /// Start of the inflow span along the side, L (default: the side's start).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         from: Option<f64>,
+        /// End of the inflow span along the side, L (default: the side's end).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         to: Option<f64>,
     },

@@ -27,8 +27,12 @@ impl Default for Domain {
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Solid {
+    /// Left edge, L.
     pub x0: f64,
+    /// Bottom edge, L.
     pub y0: f64,
+    /// Right edge, L.
     pub x1: f64,
+    /// Top edge, L.
     pub y1: f64,
 }

@@ -7,9 +7,13 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Probe {
+    /// Probe name (key in result.json `probes`).
     pub name: String,
+    /// Start point [x, y], L.
     pub from: [f64; 2],
+    /// End point [x, y], L.
     pub to: [f64; 2],
+    /// Number of sample points.
     pub n: usize,
 }
 
@@ -19,7 +23,10 @@ pub struct Probe {
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Reference {
     /// Ghia, Ghia & Shin (1982) cavity tables; `re` in {100, 400, 1000}.
-    Ghia1982 { re: u32 },
+    Ghia1982 {
+        /// Reynolds number of the table (100, 400 or 1000).
+        re: u32,
+    },
     /// Plane Couette start-up series (lid = top wall speed, gap = domain height).
     Couette,
     /// Plane Poiseuille start-up series (body force in x, walls at y = 0 and y = height).
@@ -37,6 +44,7 @@ pub enum Reference {
     /// wall on the left side): reattachment length x1/S where the bottom-wall shear changes
     /// sign, against the 2-D references at `re` = U_mean 2h / nu when tabulated (100, 389).
     BackwardFacingStep {
+        /// Re = U_mean 2h / nu selecting the tabulated reference (none: no comparison).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         re: Option<f64>,
     },

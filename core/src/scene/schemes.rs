@@ -107,7 +107,10 @@ pub enum EpsSpec {
     #[default]
     Optimum,
     /// A fixed value (local units; |value| <= 0.125, the series' radius of convergence).
-    Fixed { value: f64 },
+    Fixed {
+        /// eps in local units.
+        value: f64,
+    },
     /// The value that makes the ring's test node exact (studies only).
     Exact,
 }

@@ -11,15 +11,25 @@ use serde::{Deserialize, Serialize};
 /// Full restartable state (STYLE 9): particles, grid fields, clock, RNG, scene, version.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
+    /// Version of mlemp-core that wrote the checkpoint.
     pub version: String,
+    /// The scene being run.
     pub scene: Scene,
+    /// Simulated time and step count.
     pub clock: Clock,
+    /// Random generator state (jitter, reseeding).
     pub rng: SplitMix64,
+    /// The particles.
     pub particles: Particles,
+    /// Grid u-face velocities, L/T.
     pub u: Vec<f64>,
+    /// Grid v-face velocities, L/T.
     pub v: Vec<f64>,
+    /// Cell-centred pressure.
     pub p: Vec<f64>,
+    /// Time-averaging state, when averaging.
     pub averager: Option<Averager>,
+    /// The last diagnostics record.
     pub last: Option<Diagnostics>,
     /// Wall-clock seconds spent in `run` before this checkpoint (so a resumed run reports the
     /// total). Default: 0.

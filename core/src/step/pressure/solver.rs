@@ -133,10 +133,13 @@ fn above_cell(grid: &MacGrid, i: usize, j: usize) -> Option<usize> {
 /// Why the pressure operator could not be factorised.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum PressureError {
+    /// The domain has no fluid cell.
     #[error("no fluid cells")]
     NoFluid,
+    /// The operator could not be assembled.
     #[error("assembly failed: {0}")]
     Assembly(String),
+    /// The Cholesky factorisation failed.
     #[error("Cholesky factorisation failed: {0}")]
     Factorisation(String),
 }

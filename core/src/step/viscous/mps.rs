@@ -29,9 +29,13 @@ pub const LAYERS: usize = 3;
 /// MPS kernel constants from the initial lattice.
 #[derive(Debug, Clone, Copy)]
 pub struct MpsConstants {
+    /// Lattice spacing, L.
     pub l0: f64,
+    /// Kernel radius `RE_OVER_L0 l0`, L.
     pub re: f64,
+    /// Particle number density n0 of an interior lattice particle.
     pub n0: f64,
+    /// Laplacian constant `sum r^2 w / n0`, L^2.
     pub lambda: f64,
 }
 
