@@ -12,15 +12,20 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 /// An API error.
 #[derive(Debug, Clone)]
 pub struct ApiError {
+    /// HTTP status of the response.
     pub status: StatusCode,
+    /// Stable machine-readable error code.
     pub code: ErrorCode,
+    /// Human-readable explanation.
     pub detail: String,
+    /// Per-field validation errors (empty when none).
     pub errors: Vec<FieldError>,
     /// Seconds for a `Retry-After` header.
     pub retry_after: Option<u64>,
 }
 
 impl ApiError {
+    /// An error with no field errors and no `Retry-After`.
     pub fn new(status: StatusCode, code: ErrorCode, detail: impl Into<String>) -> Self {
         ApiError {
             status,
@@ -31,6 +36,7 @@ impl ApiError {
         }
     }
 
+    /// 404: `what` not found.
     pub fn not_found(what: &str) -> Self {
         Self::new(
             StatusCode::NOT_FOUND,
@@ -39,14 +45,17 @@ impl ApiError {
         )
     }
 
+    /// 400 with `code`.
     pub fn bad_request(code: ErrorCode, detail: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, code, detail)
     }
 
+    /// 409 with `code`.
     pub fn conflict(code: ErrorCode, detail: impl Into<String>) -> Self {
         Self::new(StatusCode::CONFLICT, code, detail)
     }
 
+    /// 401: a valid bearer token is required.
     pub fn unauthorized() -> Self {
         Self::new(
             StatusCode::UNAUTHORIZED,
@@ -85,6 +94,7 @@ impl ApiError {
         )
     }
 
+    /// The problem+json body of this error.
     pub fn problem(&self) -> Problem {
         Problem {
             type_: format!("urn:mlemp:problem:{}", self.code),

@@ -9,6 +9,8 @@
 //! `time`. `tests/layering.rs` checks that the `crate::` imports form no circle. Depends on
 //! `mlemp-core`'s public API only.
 
+#![warn(missing_docs)]
+
 pub mod app;
 pub mod config;
 pub mod error;
@@ -35,11 +37,19 @@ pub enum StartError {
     /// The store in `file` cannot be opened or read.
     #[error("{file}: {err}")]
     Store {
+        /// Path of the store.
         file: String,
+        /// What failed.
         err: store::StoreError,
     },
+    /// The listen address cannot be bound.
     #[error("cannot listen on {addr}: {err}")]
-    Bind { addr: String, err: std::io::Error },
+    Bind {
+        /// The address.
+        addr: String,
+        /// The bind error.
+        err: std::io::Error,
+    },
 }
 
 /// A running server.

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 /// The last restart of a job whose run was interrupted (crash or shutdown).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RestartInfo {
+    /// What the run resumed from.
     pub from: RestartFrom,
     /// Step it resumed at (0 from the start).
     pub step: u64,
@@ -35,24 +36,40 @@ pub struct Progress {
 /// A job as stored (times in unix milliseconds).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobRecord {
+    /// Job id.
     pub id: String,
+    /// Job name.
     pub name: String,
+    /// Current status.
     pub status: JobStatus,
+    /// Why it did not succeed (None otherwise).
     pub reason: Option<JobReason>,
+    /// Stop cause of a successful run.
     pub stopped_by: Option<StopCause>,
+    /// Human-readable detail of the outcome.
     pub message: Option<String>,
+    /// When it was submitted, unix ms.
     pub created_ms: u64,
+    /// When it started running, unix ms.
     pub started_ms: Option<u64>,
+    /// When it finished, unix ms.
     pub finished_ms: Option<u64>,
+    /// How far it is.
     pub progress: Progress,
+    /// The last diagnostics record.
     pub last: Option<Diagnostics>,
+    /// True once a cancellation was asked for.
     pub cancel_requested: bool,
+    /// How many times the run was restarted after an interruption.
     pub restarts: u32,
+    /// The last restart, if any.
     pub restart: Option<RestartInfo>,
+    /// The `Idempotency-Key` it was submitted with.
     pub idempotency_key: Option<String>,
     /// Step and fraction at which the current run began (non-zero after a restart; for the ETA).
     #[serde(default)]
     pub run_start_step: u64,
+    /// Progress fraction at which the current run began.
     #[serde(default)]
     pub run_start_fraction: f64,
     /// Progress at the last checkpoint (where a restart resumes).

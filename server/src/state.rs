@@ -8,7 +8,9 @@ use std::sync::Arc;
 /// State shared by the handlers.
 #[derive(Clone)]
 pub struct AppState {
+    /// The job manager.
     pub jobs: Arc<JobManager>,
+    /// The server configuration.
     pub cfg: Arc<Config>,
     /// Flips to true when the server starts shutting down (websockets close with 1001).
     pub shutdown: tokio::sync::watch::Receiver<bool>,

@@ -38,10 +38,15 @@ pub const EVERY_STEPS_RANGE: std::ops::RangeInclusive<u64> = 1..=1_000_000_000;
 /// A field a subscriber can ask for (the cell-centred fields of `mlemp_core::fields`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FieldName {
+    /// x velocity.
     U,
+    /// y velocity.
     V,
+    /// Pressure.
     P,
+    /// Speed |u|.
     Speed,
+    /// Vorticity.
     Vorticity,
 }
 
@@ -114,9 +119,13 @@ impl Encoding {
 /// `every_steps` steps or every `every_ms` milliseconds, whichever comes first).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameRequest {
+    /// The field to send.
     pub field: FieldName,
+    /// How frames are encoded.
     pub encoding: Encoding,
+    /// Send a frame at most every this many steps.
     pub every_steps: Option<u64>,
+    /// Send a frame at most every this many milliseconds.
     pub every_ms: Option<u64>,
 }
 
@@ -135,13 +144,17 @@ impl FrameRequest {
 /// The fields of one instant in f32, ready to encode (row-major, `nx * ny` each).
 #[derive(Debug)]
 pub struct Frame {
+    /// Step number of the fields.
     pub step: u64,
     /// Simulated time, T.
     pub t: f64,
+    /// Cells in x.
     pub nx: usize,
+    /// Cells in y.
     pub ny: usize,
     /// Cell size, L.
     pub dx: f64,
+    /// Cell height, L.
     pub dy: f64,
     values: [Vec<f32>; 5],
     encoded: [[OnceLock<axum::body::Bytes>; 2]; 5],

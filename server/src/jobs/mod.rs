@@ -22,6 +22,7 @@ use tokio::sync::{Notify, broadcast};
 /// Internal (not run-directory) files stored with a finished job: the final fields and
 /// particles in MessagePack, so every format and field name can be served bit-exactly.
 pub const FIELDS_BIN: &str = "_fields.msgpack";
+/// Internal file holding a finished job's final particles in MessagePack.
 pub const PARTICLES_BIN: &str = "_particles.msgpack";
 
 /// Capacity of each job's event ring (shared by its subscribers; a subscriber that falls
@@ -58,6 +59,7 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// An event message as sent on a job's broadcast channel (JSON text, serialised once).
 #[derive(Debug, Clone)]
 pub struct Msg {
+    /// The event as JSON text.
     pub text: Arc<str>,
     /// The final state event of the job.
     pub is_final: bool,
@@ -73,14 +75,18 @@ fn msg(event: &Event, is_final: bool) -> Msg {
 /// The latest fields and particles of a running job.
 #[derive(Debug)]
 pub struct Snapshot {
+    /// The cell-centred fields.
     pub fields: Fields,
+    /// The particles.
     pub particles: Particles,
+    /// When the snapshot was taken.
     pub taken: Instant,
 }
 
 /// A job that is queued or running: its current record and the channels to observe and stop it.
 #[derive(Debug)]
 pub struct Live {
+    /// The job id.
     pub id: String,
     cancel: CancelToken,
     /// Set at shutdown: stop at the next step and checkpoint (not a cancellation).
@@ -163,7 +169,9 @@ impl Live {
 
 /// What a websocket subscriber gets.
 pub enum Subscription {
+    /// The job is queued or running: follow its events.
     Live(Arc<Live>),
+    /// The job has finished: its stored record.
     Finished(Box<JobRecord>),
 }
 
@@ -178,9 +186,19 @@ pub enum FieldSource {
 /// Why a submission was refused.
 #[derive(Debug)]
 pub enum SubmitError {
-    QueueFull { queued: usize },
-    KeyReused { job_id: String },
+    /// The queue is full.
+    QueueFull {
+        /// Jobs queued at the time.
+        queued: usize,
+    },
+    /// The `Idempotency-Key` was used before with a different body.
+    KeyReused {
+        /// The job the key already names.
+        job_id: String,
+    },
+    /// The server is shutting down.
     ShuttingDown,
+    /// The store failed.
     Store(StoreError),
 }
 
@@ -354,10 +372,12 @@ impl JobManager {
         Ok(mgr)
     }
 
+    /// The job configuration.
     pub fn config(&self) -> &JobConfig {
         &self.cfg
     }
 
+    /// The job store.
     pub fn store(&self) -> &Arc<dyn Store> {
         &self.store
     }
@@ -769,8 +789,11 @@ impl JobManager {
 /// Why fields cannot be served.
 #[derive(Debug)]
 pub enum FieldsError {
+    /// No such job.
     NotFound,
+    /// The job is queued and has no fields yet.
     NotStarted,
+    /// The store failed.
     Store(StoreError),
 }
 

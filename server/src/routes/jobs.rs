@@ -248,6 +248,7 @@ pub struct ListQuery {
 /// A page of jobs, newest first.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct JobPage {
+    /// The jobs on this page.
     pub jobs: Vec<Job>,
     /// URL of the next page, if any.
     pub next: Option<String>,

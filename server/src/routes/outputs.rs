@@ -19,9 +19,13 @@ use serde::Deserialize;
 use std::sync::Arc;
 use utoipa::IntoParams;
 
+/// Content type of JSON outputs.
 pub const CT_JSON: &str = "application/json";
+/// Content type of NumPy `.npy` outputs.
 pub const CT_NPY: &str = "application/x-npy";
+/// Content type of legacy VTK outputs.
 pub const CT_VTK: &str = "application/x-vtk";
+/// Content type of CSV outputs.
 pub const CT_CSV: &str = "text/csv; charset=utf-8";
 
 fn bytes(ct: &'static str, filename: Option<&str>, body: Vec<u8>) -> Response {

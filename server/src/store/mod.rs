@@ -33,6 +33,7 @@ pub type StoreResult<T> = Result<T, StoreError>;
 /// What an `Idempotency-Key` maps to.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct IdempotencyEntry {
+    /// The job the key created.
     pub job_id: String,
     /// FNV-1a 64 of the request body.
     pub body_hash: u64,
@@ -42,7 +43,9 @@ pub struct IdempotencyEntry {
 /// of its first record in the job's run, `bytes` the encoded records.
 #[derive(Debug, Clone, Copy)]
 pub struct RecordBatch<'a> {
+    /// Index of the first record in the job's run.
     pub first: u64,
+    /// The encoded records.
     pub bytes: &'a [u8],
 }
 

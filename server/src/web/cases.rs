@@ -4,7 +4,9 @@
 
 /// One embedded case: its file stem (`cavity` for `cases/cavity.json`) and its JSON text.
 pub struct Case {
+    /// File stem of the case.
     pub name: &'static str,
+    /// JSON text of the case.
     pub json: &'static str,
 }
 
