@@ -33,18 +33,7 @@ pub struct RunArgs {
 pub fn load_scene(path: &Path, set: &[String]) -> Result<Scene, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}\n", path.display()))?;
-    let mut value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "{}: invalid JSON at line {} column {}: {e}\n",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })?;
-    for s in set {
-        apply_override(&mut value, s).map_err(|e| format!("{e}\n"))?;
-    }
-    Scene::from_value(&value).map_err(|errs| {
+    let report = |errs: Vec<mlemp_core::SceneError>| {
         let mut out = format!("{}: {} error(s)\n", path.display(), errs.len());
         for e in errs {
             out.push_str(&format!(
@@ -53,7 +42,14 @@ pub fn load_scene(path: &Path, set: &[String]) -> Result<Scene, String> {
             ));
         }
         out
-    })
+    };
+    // The core's text scan, as `POST /v1/jobs` does: NaN / Infinity literals and duplicate keys
+    // are reported with the pointer of their field, and the rest is still checked.
+    let mut scene_text = mlemp_core::scene::text::read(&text).map_err(report)?;
+    for s in set {
+        apply_override(&mut scene_text.value, s).map_err(|e| format!("{e}\n"))?;
+    }
+    Scene::from_text(scene_text).map_err(report)
 }
 
 struct Progress {
