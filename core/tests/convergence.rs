@@ -2,9 +2,9 @@
 //! vortex (`cases/taylor-green-re100.json`, CFL 0.5, to t = 1) over a grid sequence.
 //!
 //! Exact: `u = U0 F(t) sin(2 pi x) cos(2 pi y)`, `F = exp(-8 pi^2 nu t)`, kinetic energy
-//! `(U0^2 / 4) exp(-16 pi^2 nu t)` (refdata/analytic.md section 4, k = 2 pi). The velocity
-//! error is `max |u - u_exact|` at cell centres at t = 1 over `U0 F(1)`; the decay-rate error
-//! is that of the least-squares slope of `ln E` over every step; the observed order is
+//! `(U0^2 / 4) exp(-16 pi^2 nu t)` (core/src/reference/data/analytic.md section 4, k = 2 pi). The
+//! velocity error is `max |u - u_exact|` at cell centres at t = 1 over `U0 F(1)`; the decay-rate
+//! error is that of the least-squares slope of `ln E` over every step; the observed order is
 //! `log2(e_h / e_{h/2})`. Each measured number is pinned (errors within 10 %, orders within
 //! 0.1), so a 2x regression of any one fails; the accuracy bars are asserted beside them.
 

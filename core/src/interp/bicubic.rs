@@ -1,8 +1,8 @@
 //! Bicubic reference interpolant: tensor-product cubic Lagrange on a 4x4 node stencil.
 //!
-//! This is the "bicubic (4x4 Lagrange)" of report section 5 (fourth order, exact for every
-//! `x^a y^b` with `a, b <= 3`, so exact on the seed's cubic f3). Not C1 across cells.
-//! At the domain edge the stencil is shifted inwards (one-sided, [`stencil_start`]), which
+//! This is the "bicubic (4x4 Lagrange)" of docs/derivations/rbf-flat-limit.md §5 (fourth order,
+//! exact for every `x^a y^b` with `a, b <= 3`, so exact on the seed's cubic f3). Not C1 across
+//! cells. At the domain edge the stencil is shifted inwards (one-sided, [`stencil_start`]), which
 //! keeps the cubic exactness and the order; it needs at least 4 nodes per direction.
 //!
 //! Coordinates: the stencil nodes sit at stencil coordinate `t = 0, 1, 2, 3` (grid units); a

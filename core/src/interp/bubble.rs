@@ -1,4 +1,5 @@
-//! Root-free curvature "bubble" corrections of bilinear interpolation (report 6.2 (C), (D)).
+//! Root-free curvature "bubble" corrections of bilinear interpolation
+//! (docs/derivations/rbf-flat-limit.md §6.2 (C), (D)).
 //!
 //! * [`rbf_bubble`] (C): the seed scheme's translation-invariant limit (the seed applied to
 //!   `f + C`, `C -> infinity`): `s = P0 + ((m_r - f_t)/8)(xi^2 + eta^2 - 2)`, with the ring
@@ -23,7 +24,7 @@ pub fn iso_amplitude(ring: [f64; 4], f_t: f64) -> f64 {
     (0.25 * (ring[0] + ring[1] + ring[2] + ring[3]) - f_t) / 8.0
 }
 
-/// Report 6.2 (C): `P0(f; xi, eta) + ((m_r - f_t)/8)(xi^2 + eta^2 - 2)`.
+/// D §6.2 (C): `P0(f; xi, eta) + ((m_r - f_t)/8)(xi^2 + eta^2 - 2)`.
 ///
 /// `f`: the cell's 4 node values; `ring`, `f_t`: the ring of the test node (twice the cell
 /// size, centred on the test node) and the test-node value, as for
@@ -40,7 +41,7 @@ pub fn rbf_bubble_grad(f: [f64; 4], ring: [f64; 4], f_t: f64, xi: f64, eta: f64)
     (gx[0] + 2.0 * b * xi, gy[0] + 2.0 * b * eta)
 }
 
-/// Report 6.2 (D): `P0 - (d2x/8)(1 - xi^2) - (d2y/8)(1 - eta^2)`.
+/// D §6.2 (D): `P0 - (d2x/8)(1 - xi^2) - (d2y/8)(1 - eta^2)`.
 ///
 /// `d2x`, `d2y`: undivided second differences of the data (grid units, i.e.
 /// `h^2 f_xx`), averaged over the cell corners (see [`corner_second_differences`]).
@@ -86,7 +87,7 @@ mod tests {
         25.0 / (25.0 + (x - 0.2).powi(2) + 2.0 * y * y)
     }
 
-    /// Report section 2: the bubble limit at the worked-example point has error -8.80e-6.
+    /// D §2: the bubble limit at the worked-example point has error -8.80e-6.
     #[test]
     fn worked_example_bubble() {
         let h = 0.125;

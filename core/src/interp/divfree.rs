@@ -1,7 +1,8 @@
-//! Divergence-free velocity interpolation in a cell (report section 4, recipe 6.3).
+//! Divergence-free velocity interpolation in a cell (docs/derivations/rbf-flat-limit.md §4, recipe
+//! §6.3).
 //!
 //! * [`DivFreeCell`]: the divergence-free matrix-valued MQ interpolant (seed eq. 8, confirmed
-//!   exact by the report). Kernel `Psi = Phi / (-eps)`,
+//!   exact in D §4). Kernel `Psi = Phi / (-eps)`,
 //!   `Phi = (-Lap I + grad grad^T) sqrt(1 + eps r^2)`; on the 4-node cell (local `X, Y` in
 //!   `[-1, 1]^2`, nodes as in [`crate::interp::rbf_mq`]) with collocated `(u_k, v_k)` at the
 //!   corners, `u = P0 + eps P1 + eps^2 P2`, `v = Q0 + eps Q1 + eps^2 Q2`, one shared eps
@@ -9,7 +10,7 @@
 //!   *inside the cell* for any eps; the normal flux is discontinuous across cell edges. The flat
 //!   limit is cubic (not bilinear); P0/Q0 reproduce the 5 linear divergence-free fields. Not
 //!   Galilean invariant for eps != 0. Coefficients: `data/divfree4_polys.txt` (exact rationals
-//!   from the report's sympy expansion, parsed once at first use).
+//!   from the exact sympy expansion, D §4, parsed once at first use).
 //! * [`mac_linear`]: the MAC baseline, `u` linear in x between its two x-faces, `v` linear in
 //!   y between its two y-faces; its divergence is the cell's discrete divergence (zero after a
 //!   projection), constant in the cell.
@@ -22,7 +23,7 @@ use std::sync::OnceLock;
 
 use super::shape::{self, EpsChoice, EpsParams, FallbackReason};
 
-/// Source text of the coefficient table (copied from `refdata/divfree4_polys.txt`).
+/// Source text of the coefficient table (the exact expansion of D §4).
 const TABLE_SRC: &str = include_str!("data/divfree4_polys.txt");
 
 /// Highest monomial degree per variable in the table (P2/Q2 reach degree 7).
@@ -364,7 +365,7 @@ pub fn combine(
     out
 }
 
-/// `([P0, P1, P2], [Q0, Q1, Q2])` at the cell centre in closed form (report section 4):
+/// `([P0, P1, P2], [Q0, Q1, Q2])` at the cell centre in closed form (D §4):
 /// `P0(0) = S_u/4 + 7 D_v/32`, `P1(0) = 9 S_u/32 + 27 D_v/64`, `P2(0) = -147 S_u/64 - 201 D_v/128`
 /// with `S_u = u1+u2+u3+u4`, `D_v = v1-v2+v3-v4`; Q likewise with u and v swapped. Local units;
 /// equals `DivFreeCell::new(u, v).series_at(0, 0)` (tested) at a fraction of its cost.
@@ -381,7 +382,7 @@ pub fn centre_series(u: [f64; 4], v: [f64; 4]) -> ([f64; 3], [f64; 3]) {
     (f(s(u), d(v)), f(s(v), d(u)))
 }
 
-/// One shared eps for u and v (recipe 6.3): the smaller-magnitude real root of the u-ring and
+/// One shared eps for u and v (D §6.3): the smaller-magnitude real root of the u-ring and
 /// v-ring quadratics `P0(0) + eps P1(0) + eps^2 P2(0) = u_t` (and Q for v) at the ring
 /// centre, times `params.ring_to_inner`, then [`shape::limit`]. Ring values in node order;
 /// `u_t`, `v_t` at the test node (ring centre). Fallback when neither has a real root.
@@ -494,7 +495,7 @@ mod tests {
                 assert!(p[m].abs() < 1e-13 && q[m].abs() < 1e-13, "P{m} at node {k}");
             }
         }
-        // report section 4: centre values used by the ring equation
+        // D §4: centre values used by the ring equation
         let su: f64 = u.iter().sum();
         let sv: f64 = v.iter().sum();
         let dv = v[0] - v[1] + v[2] - v[3];
@@ -520,7 +521,7 @@ mod tests {
     /// normalised kernel `Psi = [[1 + eps x^2, eps xy], [eps xy, 1 + eps y^2]] / q^3`, built
     /// from `Psi_k = b_k r^2k I + b_{k-1} r^2(k-1) [[x^2, xy], [xy, y^2]]`,
     /// `b_k = binom(-3/2, k)`, and solved by the block-Toeplitz method of `flat_limit` in
-    /// double (no closed forms involved). Also checks the report's pole order 3.
+    /// double (no closed forms involved). Also checks the pole order 3 of D §4.
     #[test]
     fn table_matches_toeplitz_expansion() {
         use super::super::flat_limit::{FlatLimitParams, laurent_solve};
@@ -653,9 +654,9 @@ mod tests {
         }
     }
 
-    /// Report section 4 table: Taylor-Green, flat limit, L2 over 16 points per cell:
+    /// D §4 table: Taylor-Green, flat limit, L2 over 16 points per cell:
     /// 3.038e-3 (n = 9), 6.604e-4 (n = 17), bilinear 1.91e-2, 4.82e-3, all for the vector
-    /// error `sqrt(mean(eu^2 + ev^2))` (the report's "per component" label notwithstanding).
+    /// error `sqrt(mean(eu^2 + ev^2))` (the prototype analysis labelled it "per component"; D §4).
     #[test]
     fn taylor_green_flat_limit_matches_report() {
         use std::f64::consts::PI;

@@ -1,4 +1,5 @@
-//! Flat-limit (Laurent series) MQ interpolation for N scattered nodes (report 3.3 and 6.4).
+//! Flat-limit (Laurent series) MQ interpolation for N scattered nodes
+//! (docs/derivations/rbf-flat-limit.md §3.3 and §6.4).
 //!
 //! `s(x; eps) = sum_{m >= -s} eps^m P_m(x)` for the MQ interpolant `phi = sqrt(1 + eps r^2)`
 //! on arbitrary distinct nodes, computed by the **block-Toeplitz SVD** method: with
@@ -14,11 +15,11 @@
 //! **Units.** eps and the returned `P_m` are in *local* units: `L^2 = max_ij r_ij^2 / 8`, so a
 //! square stencil of half-width a has `L = a` and the result matches
 //! [`crate::interp::rbf_mq::cell_series`]; `eps_local = eps_phys L^2`. Internally coordinates are
-//! scaled to `max r^2 = 1` (report 3.3 "cancellation pitfall").
+//! scaled to `max r^2 = 1` (D §3.3 "cancellation pitfall").
 //!
-//! **Use for P2G** (report 6.4): a 4-node stencil, the nearest particle per quadrant around the
+//! **Use for P2G** (D §6.4): a 4-node stencil, the nearest particle per quadrant around the
 //! target grid node ([`quadrant_stencil`], [`p2g`]). Near-lattice stencils with N > 5 have
-//! poles of `s(eps)` at tiny `|eps|` (report 3.2): do not feed them here.
+//! poles of `s(eps)` at tiny `|eps|` (D §3.2): do not feed them here.
 //!
 //! **Validity / fallback** (every error means: use the kernel scheme and count a fallback):
 //! empty quadrant; fewer than 1 node or non-finite input; coincident nodes; pole order not
@@ -26,7 +27,7 @@
 //! `|eps| > 0.1 R_est`, `R_est = min(|P1/P2|, |P2/P3|)`; a non-finite result. No function
 //! here returns a non-finite value in `Ok`.
 //!
-//! The optimum-eps ring for scattered particles (report 6.4 step 5) is not implemented here;
+//! The optimum-eps ring for scattered particles (D §6.4 step 5) is not implemented here;
 //! callers pass eps (0 = flat limit). Depends only on faer's dense SVD.
 
 use faer::MatRef;
@@ -140,7 +141,7 @@ pub struct FlatLimitExpansion {
 pub struct FlatLimitSeries {
     /// Pole order s of `A(eps)^{-1}`.
     pub pole_order: usize,
-    /// `P_{-s}..P_{-1}` (zero in exact arithmetic for every set tested by the report).
+    /// `P_{-s}..P_{-1}` (zero in exact arithmetic for every set tested, D §3.1).
     pub singular: Vec<f64>,
     /// `P_0..P_K`.
     pub regular: Vec<f64>,
@@ -821,7 +822,7 @@ mod tests {
         }
     }
 
-    /// Report 3.1 table: pole orders of lattice / special sets.
+    /// D §3.1 table: pole orders of lattice / special sets.
     #[test]
     fn pole_orders_match_report() {
         let p = FlatLimitParams::default();

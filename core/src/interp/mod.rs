@@ -6,15 +6,17 @@
 //! * [`rbf_mq`]: the 4-node MQ interpolant `s = P0 + eps P1 + eps^2 P2` (seed closed forms),
 //! * [`shape`]: the seed's optimum-eps prediction from the outer ring, the eps policy and the
 //!   typed fallbacks,
-//! * [`bubble`]: the root-free translation-invariant limit (report 6.2 (C)) and the anisotropic
-//!   third-order bubble (6.2 (D)),
+//! * [`bubble`]: the root-free translation-invariant limit
+//!   (docs/derivations/rbf-flat-limit.md §6.2 (C)) and the anisotropic third-order bubble
+//!   (§6.2 (D)),
 //! * [`bicubic`]: tensor cubic Lagrange on the 4x4 stencil (the higher-order reference),
 //! * [`flat_limit`]: the flat-limit (Laurent series) MQ interpolant for N scattered nodes, for P2G,
 //! * [`divfree`]: the divergence-free matrix-valued MQ interpolant on the 4-node cell and the
 //!   exactly divergence-free MAC baseline,
 //! * [`study`]: the seed's interpolation study as a pure function.
 //!
-//! Reference: `rbf_math_report.md` (sections cited per item) and the seed talk.
+//! Reference: `docs/derivations/rbf-flat-limit.md` (sections cited per item as §N) and the seed
+//! talk.
 //!
 //! Must not depend on anything outside `interp` (no grid, particles, scene or I/O types) and on
 //! no external crate but the dense solvers of faer (SVD for the flat-limit expansion) and

@@ -1,5 +1,5 @@
 //! The 4-node RBF-MQ interpolant in polynomial form (seed slides "RBF-MQ in polynomial
-//! expression"; report section 1).
+//! expression"; docs/derivations/rbf-flat-limit.md §1).
 //!
 //! Kernel `phi(r) = sqrt(1 + eps r^2)` (eps is the square of the usual shape parameter and may
 //! be negative). On the cell-local square `(xi, eta) in [-1, 1]^2` with nodes ordered
@@ -16,7 +16,7 @@
 //! Depends on nothing outside this file except nalgebra's LU (the reference solve).
 
 /// Mode variables of the 4 node values: `S = f1+f2+f3+f4`, `D = f1-f2+f3-f4`, `U = f1-f3`,
-/// `V = f2-f4` (report section 0).
+/// `V = f2-f4` (D §0).
 #[inline]
 fn modes(f: [f64; 4]) -> (f64, f64, f64, f64) {
     (
@@ -39,7 +39,7 @@ pub fn bilinear(f: [f64; 4], xi: f64, eta: f64) -> f64 {
 /// The series coefficients `[P0, P1, P2]` of the 4-node MQ interpolant at `(xi, eta)`.
 ///
 /// `s(xi, eta; eps) = P0 + eps P1 + eps^2 P2 + O(eps^3)`, eps in local units (see module docs).
-/// Closed forms of the seed (verified exactly in report section 1):
+/// Closed forms of the seed (verified exactly in D §1):
 /// `P1 = [S(xi^2+eta^2-2) + D(6 xi eta - 3 xi^3 eta - 3 xi eta^3) + U(...) + V(...)] / 8`,
 /// `P2 = [...] / 32`. Valid for any finite `(xi, eta)`; the cell is `[-1, 1]^2`.
 pub fn cell_series(f: [f64; 4], xi: f64, eta: f64) -> [f64; 3] {
@@ -174,7 +174,7 @@ mod tests {
 
     const NODES: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
 
-    /// Seed worked example (report section 2): inner cell values of f at h = 1/8.
+    /// Seed worked example (D §2): inner cell values of f at h = 1/8.
     fn seed_f(x: f64, y: f64) -> f64 {
         25.0 / (25.0 + (x - 0.2).powi(2) + 2.0 * y * y)
     }
@@ -208,7 +208,7 @@ mod tests {
         assert!((p2 - 4.5 * m).abs() < 1e-14);
     }
 
-    /// Report section 8: truncated series vs exact 4-node MQ at (0.37, -0.61).
+    /// D §1, §8: truncated series vs exact 4-node MQ at (0.37, -0.61).
     #[test]
     fn series_remainder_matches_report() {
         let f = [0.3, -1.2, 0.7, 2.0];

@@ -1,4 +1,5 @@
-//! The seed's optimum shape parameter (report recipe 6.1), the eps policy and its fallbacks.
+//! The seed's optimum shape parameter (docs/derivations/rbf-flat-limit.md §6.1), the eps policy and
+//! its fallbacks.
 //!
 //! Prediction: around a test node `t` (a grid node, interior to the domain), take the *ring*,
 //! the cell of twice the size centred on `t` (nodes `t +- (1,1)` grid steps, in the usual node
@@ -9,11 +10,11 @@
 //! *local* units, ready for [`crate::interp::rbf_mq::eval`].
 //!
 //! Real roots exist iff `f_t / m_r >= 17/18`. The scheme is **not** invariant under
-//! `f -> f + C` (report 5.4): prefer [`crate::interp::bubble`] for near-zero data.
+//! `f -> f + C` (D §5.4): prefer [`crate::interp::bubble`] for near-zero data.
 //!
 //! Fallback rules (every fallback means eps = 0, i.e. bilinear): no real root; ring outside the
 //! domain or touching a solid (signalled by the caller, which owns the grid); predicted
-//! `|eps| > 0.01` (series validity, report 6.1 step 6; or clamp, see [`OutOfRange`]);
+//! `|eps| > 0.01` (series validity, D §6.1 step 6; or clamp, see [`OutOfRange`]);
 //! degenerate data (`m_r = 0`); non-finite data.
 //!
 //! Depends only on [`crate::interp::rbf_mq`].
@@ -25,7 +26,7 @@ use super::rbf_mq;
 pub const SERIES_RADIUS: f64 = 0.125;
 
 /// Largest `|eps|` (local units) for which the truncation after eps^2 is trusted
-/// (report 6.1 step 6). Default validity limit of [`EpsParams`].
+/// (D §6.1 step 6). Default validity limit of [`EpsParams`].
 pub const SERIES_VALIDITY: f64 = 0.01;
 
 /// Ring -> inner scaling `(r_inner / r_outer)^2` for a ring of twice the size.
@@ -100,7 +101,7 @@ impl EpsChoice {
 /// What to do with a predicted `|eps|` above the validity limit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum OutOfRange {
-    /// Fall back to eps = 0 (report recipe 6.1 step 6). Default.
+    /// Fall back to eps = 0 (D §6.1 step 6). Default.
     #[default]
     Fallback,
     /// Clamp to `+-validity` and report [`EpsChoice::Clamped`].
@@ -292,7 +293,7 @@ mod tests {
         25.0 / (25.0 + (x - 0.2).powi(2) + 2.0 * y * y)
     }
 
-    /// Report section 2: the seed's worked example, every printed number.
+    /// D §2: the seed's worked example, every printed number.
     #[test]
     fn worked_example() {
         let ring = [

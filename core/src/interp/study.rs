@@ -1,4 +1,5 @@
-//! The seed's interpolation study as a pure function (issue 3 item 6, report section 5).
+//! The seed's interpolation study as a pure function (issue 3 item 6,
+//! docs/derivations/rbf-flat-limit.md §5).
 //!
 //! Nodes: `n x n` on `[0, 1]^2`, `h = 1/(n-1)`, data `f + offset`. Evaluation points: in every
 //! cell the 4 x 4 points at local `+-0.25, +-0.75`. `l2` = root mean square error over all
@@ -7,32 +8,32 @@
 //!
 //! Schemes and edge rules:
 //! * `bilinear`: `rbf_mq::bilinear`.
-//! * `rbf_optimum`: the seed scheme (recipe 6.1). Test node = the cell corner nearest to the
+//! * `rbf_optimum`: the seed scheme (D §6.1). Test node = the cell corner nearest to the
 //!   point among the corners that are *interior* grid nodes (`1 <= i, j <= n-2`), so the ring
 //!   never leaves the domain (ties: upper/right first). eps = [`shape::predict_eps`] (fallback
 //!   to bilinear: no real root, `|eps| > 0.01`, or no interior corner when `n < 3`).
 //! * `rbf_exact`: eps = smaller root of `s(eps) = f_exact` at the point ([`shape::exact_eps`]),
 //!   limited only by the series radius 1/8; fallback = no real root.
-//! * `rbf_bubble`: report 6.2 (C) with the same test node and ring as `rbf_optimum`.
-//! * `aniso_bubble`: report 6.2 (D); undivided second differences averaged over the 4 cell
+//! * `rbf_bubble`: D §6.2 (C) with the same test node and ring as `rbf_optimum`.
+//! * `aniso_bubble`: D §6.2 (D); undivided second differences averaged over the 4 cell
 //!   corners, central at interior nodes and second-order one-sided (`2f0 - 5f1 + 4f2 - f3`,
 //!   [`bubble::boundary_second_difference`]) at boundary nodes (this choice reproduces the
-//!   report's 5.3 (D) column to all printed digits; averaging only the interior corners
+//!   (D) column of D §5.3 to all printed digits; averaging only the interior corners
 //!   gives 2x larger errors at n = 9).
 //! * `bicubic`: tensor cubic Lagrange on the 4x4 stencil, shifted one-sided at the edges
 //!   ([`bicubic::stencil_start`]); bilinear fallback when `n < 4`.
 //!
 //! `fallback_fraction` = fraction of evaluation points that used a fallback.
 //!
-//! Agreement with the report (tested in `reproduces_report_section_5`): bilinear, seed
-//! scheme (f, f1), bicubic, rbf_bubble and aniso_bubble match 5.1 / 5.3 to the printed
+//! Agreement with D §5 (tested in `reproduces_report_section_5`): bilinear, seed
+//! scheme (f, f1), bicubic, rbf_bubble and aniso_bubble match §5.1 / §5.3 to the printed
 //! digits (3 entries off by 0.51-0.54 units of the last digit: rounding). For f3 the seed
 //! scheme depends on the fallback rule: with the recipe's `|eps| > 0.01` fallback (default)
 //! it is bilinear at n = 9 (100 % fallback); without a limit (`validity = inf`) it gives
-//! 5.3's column 2.74e-3 / 2.87e-5 / 4.71e-6. Not reproduced: 5.1's f3 seed column
-//! (2.53e-3, 66 % fallback), 5.4's `f - 0.98` row (8.06e-4 / 22 %; here 6.77e-4 / 38 %
-//! without limit, 2.85e-4 / 92 % with it), and 5.1's eps-discrepancy medians for n >= 17
-//! (f: 4.1 / 5.0 / 5.4 % here vs 3.9 / 3.4 / 3.2 %); n = 9 matches (4.4 %, 0.4 %).
+//! §5.3's column 2.74e-3 / 2.87e-5 / 4.71e-6. Not reproduced (the prototype analysis's numbers,
+//! which D §5 omits): its f3 seed column (2.53e-3, 66 % fallback), its `f - 0.98` row (8.06e-4 / 22
+//! %; here 6.77e-4 / 38 % without limit, 2.85e-4 / 92 % with it), and its eps-discrepancy medians
+//! for n >= 17 (f: 4.1 / 5.0 / 5.4 % here vs 3.9 / 3.4 / 3.2 %); n = 9 matches (4.4 %, 0.4 %).
 //! `rbf_exact` is exact by construction where a root exists.
 //!
 //! Reproduced table (this implementation, `interp_study(_, &[9, 17, 33, 65], 0.0)`):
@@ -306,8 +307,8 @@ struct Acc {
 /// Parameters of [`interp_study_with`].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct StudyParams {
-    /// eps prediction rules of `rbf_optimum`. Default: [`EpsParams::default`] (recipe 6.1:
-    /// fallback for `|eps| > 0.01`). The report's section 5 used no validity limit
+    /// eps prediction rules of `rbf_optimum`. Default: [`EpsParams::default`] (D §6.1:
+    /// fallback for `|eps| > 0.01`). D §5.3's f3 seed column uses no validity limit
     /// (`validity = f64::INFINITY`), which only changes f3.
     pub eps: EpsParams,
 }
@@ -438,7 +439,7 @@ fn run(
     rows
 }
 
-/// Median over evaluation points of `|eps_pred / eps_exact - 1|` (report 5.1 last column),
+/// Median over evaluation points of `|eps_pred / eps_exact - 1|` (D §5.1),
 /// over the points where both eps exist and `eps_exact != 0`; `None` if there are none.
 pub fn eps_discrepancy_median(function: StudyFunction, n: usize, offset: f64) -> Option<f64> {
     if n < 3 {
@@ -504,7 +505,7 @@ mod tests {
 
     const NS: [usize; 4] = [9, 17, 33, 65];
 
-    /// Report section 5.1 / 5.3, to all printed digits.
+    /// D §5.1 / §5.3, to all printed digits.
     #[test]
     fn reproduces_report_section_5() {
         use StudyFunction::{F, F1, F3};
@@ -536,7 +537,7 @@ mod tests {
                 }
             }
         }
-        // f3: the report's seed-RBF column of 5.3 uses no validity limit (fallback = no root)
+        // f3: the seed-RBF column of D §5.3 uses no validity limit (fallback = no root)
         let no_limit = StudyParams {
             eps: EpsParams {
                 validity: f64::INFINITY,
@@ -595,7 +596,7 @@ mod tests {
         }
     }
 
-    /// Report 5.4: the seed scheme is not invariant under f -> f + C; bubbles, bicubic and
+    /// D §5.4: the seed scheme is not invariant under f -> f + C; bubbles, bicubic and
     /// bilinear are.
     #[test]
     fn offset_invariance() {
@@ -616,7 +617,7 @@ mod tests {
 
     #[test]
     fn eps_discrepancy_first_point_matches_report() {
-        // report 5.1: 4.4 % (f, n = 9), 0.4 % (f1, n = 9)
+        // D §5.1: 4.4 % (f, n = 9), 0.4 % (f1, n = 9)
         let d = eps_discrepancy_median(StudyFunction::F, 9, 0.0).unwrap_or(f64::NAN);
         assert!((d - 0.044).abs() < 0.001, "{d}");
         let d = eps_discrepancy_median(StudyFunction::F1, 9, 0.0).unwrap_or(f64::NAN);

@@ -41,7 +41,8 @@ pub enum Vortex {
     /// walls for any integer `m, n`. On a periodic axis the count must be even (one full
     /// wavelength per two half-waves); `[2, 2]` on a periodic unit square is the classical
     /// decaying Taylor–Green vortex `sin(2 pi x) cos(2 pi y)` (Taylor & Green 1937), whose
-    /// amplitude decays as `exp(-nu (kx^2 + ky^2) t)` (refdata/analytic.md section 4).
+    /// amplitude decays as `exp(-nu (kx^2 + ky^2) t)` (core/src/reference/data/analytic.md section
+    /// 4).
     TaylorGreen {
         /// Peak of `u`, L/T. Default: 1.
         #[serde(default = "one")]

@@ -4,8 +4,9 @@
 //! `u_p <- flip (u_p + I_copy(u_g - u_g_before)) + (1 - flip) I_mirror(u_g)`.
 //!
 //! The increment uses copy (zero-gradient) ghosts beyond walls, as a pressure gradient would;
-//! the velocity itself uses no-slip mirror ghosts (measured: what met Ghia in the prototype; the
-//! odd extension -du of a no-slip increment doubled the cavity error at 32^2: 0.020 vs 0.0087).
+//! the velocity itself uses no-slip mirror ghosts (measured: what met Ghia in the prototype,
+//! docs/derivations/prototype-findings.md §3; the odd extension -du of a no-slip increment doubled
+//! the cavity error at 32^2: 0.020 vs 0.0087).
 
 use super::nodes::{Comp, Loc};
 use super::scalar::{Choice, ScalarRule, bilinear};

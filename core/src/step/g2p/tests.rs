@@ -523,7 +523,8 @@ fn smooth_field_accuracy() {
         eprintln!("  {s:?}: {e:.3e} ({:.2}x bilinear)", e / err[0]);
     }
     assert!(err[4] < 0.1 * err[0], "bicubic");
-    // cubic corner reconstruction (module docs): the report's ~7x over bilinear
+    // cubic corner reconstruction (module docs): the ~7x over bilinear of
+    // docs/derivations/rbf-flat-limit.md §4
     assert!(err[5] < 0.25 * err[0], "divfree");
     assert!(err[3] < 0.5 * err[0], "aniso");
     assert!(err.iter().all(|e| e.is_finite()));

@@ -3,11 +3,11 @@
 //! `u_f = sum_p w_p u_p / sum_p w_p`, `w_p = (1 - |x_p - x_f|/dx)+ (1 - |y_p - y_f|/dy)+` (the
 //! bilinear hat, so each particle touches 4 u-faces and 4 v-faces). Mirror ghosts of the
 //! particles within half a cell of a wall take part with the no-slip value `2 U_wall - u_p`
-//! (measured necessary: without wall particles the prototype diverged); next to a resting solid
-//! the image is `-u_p`, next to an outflow the even image `u_p` (zero gradient). Fixed faces
-//! (walls, solid surfaces, inflows) take their prescribed normal velocity; inactive faces (in
-//! solids) their ghost values. A face with no particle in its support keeps its previous
-//! value and is counted as empty.
+//! (measured necessary: without wall particles the prototype diverged,
+//! docs/derivations/prototype-findings.md §2.2); next to a resting solid the image is `-u_p`, next
+//! to an outflow the even image `u_p` (zero gradient). Fixed faces (walls, solid surfaces, inflows)
+//! take their prescribed normal velocity; inactive faces (in solids) their ghost values. A face
+//! with no particle in its support keeps its previous value and is counted as empty.
 //!
 //! Scatter in a fixed number of particle blocks (by cell row), each into its own band of rows of
 //! a node array padded by two ghost nodes on every side (no per-node boundary branches; periodic

@@ -1,5 +1,6 @@
-//! P2G `rbf_mq`: the flat-limit MQ interpolant (report 6.4, [`flat_limit`]) of the nearest
-//! particle per quadrant around each face, with the kernel scheme as the fallback.
+//! P2G `rbf_mq`: the flat-limit MQ interpolant (docs/derivations/rbf-flat-limit.md §6.4,
+//! [`flat_limit`]) of the nearest particle per quadrant around each face, with the kernel scheme as
+//! the fallback.
 //!
 //! For each face at `x_f`, the candidates are exactly the particles in the support of the
 //! `kernel` scheme's tent weight (`|x_p - x_f| < dx`, `|y_p - y_f| < dy`, periodic images
@@ -8,7 +9,7 @@
 //! face (`>= 0` counts as +, the order of [`flat_limit`]) the nearest candidate in cell-scaled
 //! distance `(dx_p/dx)^2 + (dy_p/dy)^2` is taken (ties: first in the deterministic cell-list
 //! order). The 4-node flat-limit interpolant (eps = 0: the optimum-eps ring for scattered
-//! particles, report 6.4 step 5, is not implemented) is evaluated at the face, with node
+//! particles, D §6.4 step 5, is not implemented) is evaluated at the face, with node
 //! coordinates relative to the face (no cancellation), in closed form
 //! ([`flat_limit::four_node_limit`], checked against the general Laurent expansion).
 //!

@@ -4,7 +4,8 @@
 //! for `r < re`, with `d = 2`, `re = 2.1 l0`, and `n0`, `lambda = sum r^2 w / sum w` from the
 //! initial lattice (spacing `l0 = h / k`).
 //!
-//! What the prototype measured as necessary (refdata/mlemp_prototype_report.md), all done here:
+//! What the prototype measured as necessary (docs/derivations/prototype-findings.md §3, §5 step 6),
+//! all done here:
 //! - a weight floor: `w` is evaluated at `max(r, 0.5 l0)` (without it runs blew up in ~100 steps);
 //! - mirror-ghost wall particles: 3 lattice layers outside every wall whose velocity is
 //!   `2 U_wall - u_g(mirror point)` from the previous grid field (corner blocks take part with
@@ -72,7 +73,8 @@ impl MpsConstants {
 
 /// Explicit stability limit of the MPS operator on the initial lattice, `0.5 l0^2 / nu`
 /// (measured spectral radius 3.887 / l0^2 for re = 2.1 l0: limit 0.515 l0^2 / nu), T. The
-/// adaptive step takes half of it, the report's budget `nu dt / l0^2 <= 0.25`.
+/// adaptive step takes half of it, the prototype's budget (P §2.5, §5 step 6) `nu dt / l0^2 <=
+/// 0.25`.
 pub fn stable_dt(l0: f64, nu: f64) -> f64 {
     if nu <= 0.0 {
         f64::INFINITY
