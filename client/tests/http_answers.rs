@@ -143,7 +143,7 @@ fn delete_removes_a_finished_job_and_explains_a_409() {
             ("GET".to_string(), "/v1/jobs/j1".to_string())
         ]
     );
-    let running = r#"{"type":"urn:mlemp:problem:job_running","title":"Conflict","status":409,"detail":"job j2 is running","code":"job_running"}"#;
+    let running = r#"{"type":"urn:mlemp:problem:job_not_finished","title":"Conflict","status":409,"detail":"job j2 is running","code":"job_not_finished"}"#;
     let srv = Scripted::start(vec![answer("409 Conflict", &[], running.into())]);
     let o = bin()
         .args(["delete", "j2", "--server", &srv.url])
@@ -151,6 +151,6 @@ fn delete_removes_a_finished_job_and_explains_a_409() {
         .expect("spawn");
     assert_eq!(o.status.code(), Some(6), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("409 job_running: job j2 is running"), "{err}");
+    assert!(err.contains("409 job_not_finished: job j2 is running"), "{err}");
     assert!(err.contains("mlemp-client cancel j2"), "{err}");
 }
