@@ -151,6 +151,9 @@ fn delete_removes_a_finished_job_and_explains_a_409() {
         .expect("spawn");
     assert_eq!(o.status.code(), Some(6), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("409 job_not_finished: job j2 is running"), "{err}");
+    assert!(
+        err.contains("409 job_not_finished: job j2 is running"),
+        "{err}"
+    );
     assert!(err.contains("mlemp-client cancel j2"), "{err}");
 }

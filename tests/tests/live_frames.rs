@@ -103,11 +103,11 @@ async fn a_subscriber_gets_throttled_binary_frames_of_the_field_it_asks_for_and_
     }
     let r = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await
         .unwrap();
-    assert!(r.status().is_success());
+    assert!(r.status().is_success(), "{}", r.status());
     srv.stop().await;
 }
 
@@ -131,7 +131,7 @@ async fn a_bad_frame_query_is_a_400_naming_the_parameter() {
     }
     let _ = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await;
     srv.stop().await;
@@ -177,7 +177,7 @@ async fn a_browser_websocket_authenticates_with_the_token_subprotocol_only() {
     }
     let _ = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .bearer_auth(token)
         .send()
         .await;
@@ -430,7 +430,7 @@ async fn fifty_subscribers_keep_the_solver_step_cost_within_5_percent_and_the_rs
     let rss0 = rss_start;
     let _ = srv
         .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
+        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
         .send()
         .await;
     srv.stop().await;
