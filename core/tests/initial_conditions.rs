@@ -38,7 +38,6 @@ fn taylor_green_parses_with_documented_defaults() {
 }
 
 #[test]
-#[ignore = "KNOWN DEFECT after the gate merge: half_waves = 0 also trips the magnitude rule at /stop/t_end; the rule must skip scenes whose inputs already failed (next session)"]
 fn vortex_mistakes_are_reported_with_pointers() {
     let errs = Scene::from_json(r#"{"initial": {"vortex": {"kind": "taylor_green", "amp": 1}}}"#)
         .unwrap_err();

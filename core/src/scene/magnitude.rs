@@ -72,9 +72,21 @@ fn sane(s: &Scene) -> bool {
         && s.body_force.iter().all(|f| f.is_finite())
         && body_force_speed(s) <= MAX_SPEED
         && s.initial.velocity.iter().all(|v| v.is_finite())
+        && vortex_sane(s)
         && Side::ALL
             .iter()
             .all(|&side| side_speed(s, side) <= MAX_SPEED)
+}
+
+/// The vortex (if any) has a finite amplitude in range and at least one half-wave per axis.
+fn vortex_sane(s: &Scene) -> bool {
+    match s.initial.vortex {
+        None => true,
+        Some(Vortex::TaylorGreen {
+            amplitude,
+            half_waves,
+        }) => amplitude.is_finite() && amplitude.abs() <= MAX_SPEED && half_waves.iter().all(|&k| k >= 1),
+    }
 }
 
 /// Largest velocity component `max(|u|, |v|)`, L/T (NaN when one is NaN).

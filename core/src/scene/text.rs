@@ -89,6 +89,9 @@ struct Scanner<'a> {
     bad: Vec<(usize, usize, String)>,
 }
 
+/// The deepest nesting the scan follows: serde_json's recursion limit (128).
+const MAX_DEPTH: usize = 128;
+
 /// A syntax error (reported by serde_json).
 struct Syntax;
 
@@ -126,6 +129,11 @@ impl Scanner<'_> {
     }
 
     fn value(&mut self) -> Result<(), Syntax> {
+        // Deeper than serde_json's own limit: stop (serde_json then reports "recursion limit
+        // exceeded" at the line and column) rather than recurse until the stack overflows.
+        if self.path.len() > MAX_DEPTH {
+            return Err(Syntax);
+        }
         match self.peek().ok_or(Syntax)? {
             b'{' => self.object(),
             b'[' => self.array(),
@@ -249,6 +257,19 @@ impl Scanner<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nesting_beyond_the_limit_is_a_syntax_error_not_a_stack_overflow() {
+        for n in [129, 200, 100_000] {
+            let text = format!("{}{}", "[".repeat(n), "]".repeat(n));
+            let e = read(&text).unwrap_err();
+            assert_eq!(e.len(), 1);
+            assert_eq!(e[0].pointer, "/");
+            assert!(e[0].message.contains("recursion limit"), "{}", e[0].message);
+        }
+        let ok = format!("{}{}", "[".repeat(100), "]".repeat(100));
+        assert!(read(&ok).is_ok());
+    }
 
     #[test]
     fn nan_and_infinity_literals_are_located_and_replaced() {

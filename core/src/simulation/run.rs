@@ -193,15 +193,20 @@ mod tests {
         s
     }
 
-    /// Issue 17 item 6: an absurd body force passes validation, and its run used to
-    /// "succeed" with dt ~ 1e-157; it now fails at the first step, naming the collapse.
+    /// Issue 17 item 6: a run whose dt collapses fails with that cause instead of
+    /// "succeeding" at a tiny t. The gate (scene::magnitude) now refuses the scenes that did
+    /// this (body force `[1e308, -1e308]`), so the safety net is shown on a scene the gate
+    /// accepts: a fixed dt of 5e-14 t_end (below the floor of 1e-12 t_end) with a step budget
+    /// large enough for the gate's estimate (t_end / dt = 2e13 <= 1e6 x max_steps = 1e14).
     #[test]
-    #[ignore = "KNOWN DEFECT after the gate merge: the gate (scene::magnitude) now refuses this scene up front; needs a scene that passes the gate and still collapses dt (next session)"]
     fn a_collapsing_dt_fails_the_run_with_that_cause() {
-        let s = box_scene([1e308, -1e308], 0.1);
+        let mut s = box_scene([0.0, 0.0], 0.1);
+        s.time.dt = Some(5e-15);
+        s.stop.max_steps = 100_000_000;
         assert!(
             s.validate().is_empty(),
-            "the safety net's scene must validate"
+            "the safety net's scene must pass the gate: {:?}",
+            s.validate()
         );
         let mut sim = Simulation::new(&s).expect("setup");
         let r = sim.run(&mut NoMonitor);
@@ -209,9 +214,17 @@ mod tests {
         assert_eq!(r.reason, Some(Reason::Diverged));
         assert_eq!(r.stopped_by, None);
         assert!(r.message.contains("dt collapsed"), "{}", r.message);
-        // measured: dt = 5.26e-157 at the first step (cfl h / u_ref, u_ref ~ 10 sqrt(f L))
         assert_eq!(r.steps, 1);
-        assert!(r.t > 0.0 && r.t < DT_FLOOR * s.stop.t_end, "t = {}", r.t);
+        assert_eq!(r.t, 5e-15);
+    }
+
+    /// The gate refuses the body force that once collapsed dt, naming the field.
+    #[test]
+    fn the_absurd_body_force_is_refused_by_the_gate() {
+        let s = box_scene([1e308, -1e308], 0.1);
+        let e = s.validate();
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert_eq!(e[0].pointer, "/body_force");
     }
 
     /// The floor does not cut a regular run, nor the short last step onto t_end.
