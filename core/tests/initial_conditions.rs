@@ -65,7 +65,11 @@ fn vortex_mistakes_are_reported_with_pointers() {
         "{errs:?}"
     );
     assert!(errs.iter().any(|e| e.message.contains("even")), "{errs:?}");
-    assert_eq!(errs[0].value, serde_json::json!(1));
+    let odd = errs
+        .iter()
+        .find(|e| e.pointer == "/initial/vortex/half_waves/0")
+        .expect("the odd count is reported");
+    assert_eq!(odd.value, serde_json::json!(1));
 
     let mut s = Scene::default();
     s.initial.vortex = tg(f64::NAN, [1, 1]);

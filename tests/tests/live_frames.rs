@@ -3,7 +3,7 @@
 
 use futures_util::{SinkExt, StreamExt};
 use mlemp_core::{Monitor, Scene, Simulation};
-use mlemp_server::jobs::frames::{Encoding, FieldName, Frame, FrameRequest, Frames};
+use mlemp_server::jobs::frames::{Encoding, FieldKind, Frame, FrameRequest, Frames};
 use mlemp_tests::{TestServer, cavity};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -203,9 +203,12 @@ impl Monitor for Offering<'_> {
         if let Some(f) = self.frames {
             let t0 = Instant::now();
             let mut rendered = false;
-            f.offer(sim.clock().iteration, || {
+            let c = sim.clock();
+            f.offer(c.iteration, |wanted| {
                 rendered = true;
-                Frame::from_fields(&sim.fields())
+                Frame::render(c.iteration, c.time, sim.grid_info(), wanted, |k| {
+                    sim.field(k)
+                })
             });
             self.offer_s += t0.elapsed().as_secs_f64();
             self.rendered += u64::from(rendered);
@@ -242,14 +245,29 @@ fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
             drop(Frame::from_fields(&f));
         }
         let convert_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
+        let c = sim.clock();
+        let mut one_ms = [0.0; 5];
+        for kind in FieldKind::ALL {
+            let t0 = Instant::now();
+            for _ in 0..5 {
+                drop(Frame::render(c.iteration, c.time, sim.grid_info(), &[kind], |k| sim.field(k)));
+            }
+            one_ms[kind as usize] = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
+        }
         let frame = Frame::from_fields(&f);
         let t0 = Instant::now();
         for _ in 0..5 {
-            drop(mlemp_server::jobs::frames::encode(&frame, FieldName::Speed, Encoding::U8));
+            drop(mlemp_server::jobs::frames::encode(
+                &frame,
+                FieldKind::Speed,
+                frame.values(FieldKind::Speed).unwrap(),
+                Encoding::U8,
+            ));
         }
         let encode_ms = 1e3 * t0.elapsed().as_secs_f64() / 5.0;
         println!(
-            "256x256: Simulation::fields() {fields_ms:.2} ms, conversion to f32 {convert_ms:.2} ms, u8 encoding (subscriber side) {encode_ms:.2} ms"
+            "256x256: Simulation::fields() (all five) {fields_ms:.2} ms, conversion to f32 {convert_ms:.2} ms; one field rendered alone (u, v, p, speed, vorticity): {:.2?} ms; u8 encoding (subscriber side) {encode_ms:.2} ms",
+            one_ms
         );
         let (mut plain, mut with, mut offer, mut rendered, mut sent) = (0.0, 0.0, 0.0, 0, 0);
         for _ in 0..3 {
@@ -257,7 +275,7 @@ fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
             sim.run(&mut quiet(steps));
             plain += t0.elapsed().as_secs_f64();
             let sub = frames.subscribe(FrameRequest {
-                field: FieldName::Speed,
+                field: FieldKind::Speed,
                 encoding: Encoding::U8,
                 every_steps: None,
                 every_ms: Some(1000),
@@ -287,7 +305,12 @@ fn frames_asked_at_one_per_second_cost_a_256_solver_under_2_percent() {
             rendered as f64 / with,
             100.0 * share
         );
-        assert!(rendered >= 3, "only {rendered} frames rendered");
+        // asked for 1 frame/s: the budget must not hold it back any more (it did at 0.53/s
+        // when a render was all five fields)
+        assert!(
+            rendered as f64 / with >= 0.8,
+            "{rendered} frames in {with:.1} s: the rate asked for was not reached"
+        );
         assert!(share < 0.02, "frames took {:.2}% of the solver's time", 100.0 * share);
     });
 

@@ -87,38 +87,77 @@ impl GridInfo {
     }
 }
 
+/// One of the cell-centred output fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldKind {
+    /// x velocity, L/T.
+    U,
+    /// y velocity, L/T.
+    V,
+    /// Pressure.
+    P,
+    /// Speed |u|, L/T.
+    Speed,
+    /// Vorticity dv/dx - du/dy, 1/T.
+    Vorticity,
+}
+
+impl FieldKind {
+    /// Every field, in [`FIELD_NAMES`] order.
+    pub const ALL: [FieldKind; 5] = [
+        FieldKind::U,
+        FieldKind::V,
+        FieldKind::P,
+        FieldKind::Speed,
+        FieldKind::Vorticity,
+    ];
+
+    /// The name on the wire (as in [`FIELD_NAMES`]).
+    pub fn name(self) -> &'static str {
+        FIELD_NAMES[self as usize]
+    }
+
+    /// The field called `name`, if any.
+    pub fn parse(name: &str) -> Option<FieldKind> {
+        FieldKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// Cell-centred u, v, p, speed and vorticity from the face fields and the cell pressure.
 pub fn cell_centred(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64]) -> FieldSet {
-    let (nx, ny) = (grid.nx, grid.ny);
-    let n = nx * ny;
-    let mut f = FieldSet {
-        u: vec![0.0; n],
-        v: vec![0.0; n],
-        p: p.to_vec(),
-        speed: vec![0.0; n],
-        vorticity: vec![0.0; n],
-    };
-    // vorticity at corners (i dx, j dy), i in 0..=nx, j in 0..=ny
-    let mut corner = vec![0.0; (nx + 1) * (ny + 1)];
-    for j in 0..=ny {
-        for i in 0..=nx {
-            let (x, y) = (i as f64 * grid.dx, j as f64 * grid.dy);
-            let dvdx = (grid.sample_v(v, x + 0.5 * grid.dx, y, Ghost::Mirror)
-                - grid.sample_v(v, x - 0.5 * grid.dx, y, Ghost::Mirror))
-                / grid.dx;
-            let dudy = (grid.sample_u(u, x, y + 0.5 * grid.dy, Ghost::Mirror)
-                - grid.sample_u(u, x, y - 0.5 * grid.dy, Ghost::Mirror))
-                / grid.dy;
-            corner[j * (nx + 1) + i] = dvdx - dudy;
-        }
+    let one = |kind| cell_field(grid, u, v, p, kind);
+    FieldSet {
+        u: one(FieldKind::U),
+        v: one(FieldKind::V),
+        p: one(FieldKind::P),
+        speed: one(FieldKind::Speed),
+        vorticity: one(FieldKind::Vorticity),
     }
+}
+
+/// The one cell-centred field `kind` (NaN in solids), computed alone: what [`cell_centred`]
+/// holds for it, at the cost of that field only (the live frames of a running job render
+/// one field per subscriber).
+///
+/// u and v are the means of the two faces of the cell; speed is `hypot(u, v)`; vorticity is
+/// the mean of the four corner values `dv/dx - du/dy` ([`corner_vorticity`]).
+pub fn cell_field(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64], kind: FieldKind) -> Vec<f64> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let corner = match kind {
+        FieldKind::Vorticity => corner_vorticity(grid, u, v),
+        _ => Vec::new(),
+    };
+    let mut out = vec![f64::NAN; nx * ny];
     for j in 0..ny {
+        let jp = if grid.periodic_y() {
+            (j + 1) % ny
+        } else {
+            j + 1
+        };
         for i in 0..nx {
             let c = j * nx + i;
             if grid.solid[c] {
-                for a in [&mut f.u, &mut f.v, &mut f.p, &mut f.speed, &mut f.vorticity] {
-                    a[c] = f64::NAN;
-                }
                 continue;
             }
             let ip = if grid.periodic_x() {
@@ -126,21 +165,52 @@ pub fn cell_centred(grid: &MacGrid, u: &[f64], v: &[f64], p: &[f64]) -> FieldSet
             } else {
                 i + 1
             };
-            let jp = if grid.periodic_y() {
-                (j + 1) % ny
-            } else {
-                j + 1
+            let uc = || 0.5 * (u[j * grid.nux + i] + u[j * grid.nux + ip]);
+            let vc = || 0.5 * (v[j * nx + i] + v[jp * nx + i]);
+            out[c] = match kind {
+                FieldKind::U => uc(),
+                FieldKind::V => vc(),
+                FieldKind::P => p[c],
+                FieldKind::Speed => uc().hypot(vc()),
+                FieldKind::Vorticity => {
+                    let k = |ii: usize, jj: usize| corner[jj * (nx + 1) + ii];
+                    0.25 * (k(i, j) + k(i + 1, j) + k(i, j + 1) + k(i + 1, j + 1))
+                }
             };
-            let uc = 0.5 * (u[j * grid.nux + i] + u[j * grid.nux + ip]);
-            let vc = 0.5 * (v[j * nx + i] + v[jp * nx + i]);
-            f.u[c] = uc;
-            f.v[c] = vc;
-            f.speed[c] = uc.hypot(vc);
-            let k = |ii: usize, jj: usize| corner[jj * (nx + 1) + ii];
-            f.vorticity[c] = 0.25 * (k(i, j) + k(i + 1, j) + k(i, j + 1) + k(i + 1, j + 1));
         }
     }
-    f
+    out
+}
+
+/// Vorticity `dv/dx - du/dy` at the cell corners `(i dx, j dy)`, `i in 0..=nx`, `j in 0..=ny`
+/// (row-major, `nx + 1` per row), 1/T: central differences of the two faces on either side of
+/// the corner. An interior corner has them on the grid; a corner on the domain edge takes the
+/// missing face from the wall ghost (`Ghost::Mirror`: `2 U_wall - u_inside` for no-slip) or
+/// the periodic image, by bilinear sampling at the face position.
+pub fn corner_vorticity(grid: &MacGrid, u: &[f64], v: &[f64]) -> Vec<f64> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let (dx, dy) = (grid.dx, grid.dy);
+    let mut corner = vec![0.0; (nx + 1) * (ny + 1)];
+    for j in 0..=ny {
+        let edge_row = j == 0 || j == ny;
+        for i in 0..=nx {
+            corner[j * (nx + 1) + i] = if edge_row || i == 0 || i == nx {
+                let (x, y) = (i as f64 * dx, j as f64 * dy);
+                let dvdx = (grid.sample_v(v, x + 0.5 * dx, y, Ghost::Mirror)
+                    - grid.sample_v(v, x - 0.5 * dx, y, Ghost::Mirror))
+                    / dx;
+                let dudy = (grid.sample_u(u, x, y + 0.5 * dy, Ghost::Mirror)
+                    - grid.sample_u(u, x, y - 0.5 * dy, Ghost::Mirror))
+                    / dy;
+                dvdx - dudy
+            } else {
+                let dvdx = (v[j * nx + i] - v[j * nx + i - 1]) / dx;
+                let dudy = (u[j * grid.nux + i] - u[(j - 1) * grid.nux + i]) / dy;
+                dvdx - dudy
+            };
+        }
+    }
+    corner
 }
 
 /// Bilinear sampling of cell-centred fields, extended to the domain edges with boundary values
@@ -318,5 +388,91 @@ mod tests {
         assert!((sm.sample("u", 0.5, 0.5) - 0.5).abs() < 1e-14);
         // uniform interior u: vorticity zero away from the walls
         assert!(f.vorticity[3 * 8 + 3].abs() < 1e-12);
+    }
+
+    /// The corner vorticity by bilinear sampling at every corner (the former implementation,
+    /// kept as the oracle of the direct differences).
+    fn sampled_corners(g: &MacGrid, u: &[f64], v: &[f64]) -> Vec<f64> {
+        let mut c = Vec::new();
+        for j in 0..=g.ny {
+            for i in 0..=g.nx {
+                let (x, y) = (i as f64 * g.dx, j as f64 * g.dy);
+                let dvdx = (g.sample_v(v, x + 0.5 * g.dx, y, Ghost::Mirror)
+                    - g.sample_v(v, x - 0.5 * g.dx, y, Ghost::Mirror))
+                    / g.dx;
+                let dudy = (g.sample_u(u, x, y + 0.5 * g.dy, Ghost::Mirror)
+                    - g.sample_u(u, x, y - 0.5 * g.dy, Ghost::Mirror))
+                    / g.dy;
+                c.push(dvdx - dudy);
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn direct_corner_differences_equal_the_sampled_ones_to_round_off() {
+        let scenes = [
+            r#"{"grid": {"nx": 13, "ny": 9}, "domain": {"width": 1.3, "height": 0.7},
+                "boundaries": {"top": {"type": "wall", "velocity": [1, 0]}},
+                "solids": [{"x0": 0.3, "y0": 0.2, "x1": 0.6, "y1": 0.4}]}"#,
+            r#"{"grid": {"nx": 12, "ny": 10},
+                "boundaries": {"left": {"type": "periodic"}, "right": {"type": "periodic"},
+                               "bottom": {"type": "periodic"}, "top": {"type": "periodic"}}}"#,
+        ];
+        for text in scenes {
+            let s = Scene::from_json(text).unwrap();
+            let g = MacGrid::from_scene(&s).unwrap();
+            // a deterministic pseudo-random field
+            let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+            let mut next = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let u: Vec<f64> = (0..g.n_u()).map(|_| next()).collect();
+            let v: Vec<f64> = (0..g.n_v()).map(|_| next()).collect();
+            let fast = corner_vorticity(&g, &u, &v);
+            let slow = sampled_corners(&g, &u, &v);
+            let scale = 1.0 / g.dx.min(g.dy);
+            for (a, b) in fast.iter().zip(&slow) {
+                assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_shear_flow_has_its_vorticity_at_every_interior_centre_and_one_field_equals_the_set() {
+        // u = 3 y, v = 2 x: omega = dv/dx - du/dy = 2 - 3 = -1 exactly (linear fields)
+        let mut s = Scene::default();
+        s.grid.nx = 10;
+        s.grid.ny = 8;
+        let g = MacGrid::from_scene(&s).unwrap();
+        let mut u = vec![0.0; g.n_u()];
+        let mut v = vec![0.0; g.n_v()];
+        for j in 0..g.ny {
+            for i in 0..g.nux {
+                u[j * g.nux + i] = 3.0 * (j as f64 + 0.5) * g.dy;
+            }
+        }
+        for j in 0..=g.ny {
+            for i in 0..g.nx {
+                v[j * g.nx + i] = 2.0 * (i as f64 + 0.5) * g.dx;
+            }
+        }
+        let p: Vec<f64> = (0..g.n_cells()).map(|c| c as f64).collect();
+        let set = cell_centred(&g, &u, &v, &p);
+        for j in 1..g.ny - 1 {
+            for i in 1..g.nx - 1 {
+                assert!((set.vorticity[j * g.nx + i] + 1.0).abs() < 1e-12);
+            }
+        }
+        for kind in FieldKind::ALL {
+            assert_eq!(FieldKind::parse(kind.name()), Some(kind));
+            let one = cell_field(&g, &u, &v, &p, kind);
+            let all = set.get(kind.name()).unwrap();
+            assert!(one.iter().zip(all).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        assert_eq!(FieldKind::parse("w"), None);
     }
 }

@@ -9,6 +9,19 @@ use crate::output::result::RunResult;
 use std::collections::BTreeMap;
 
 impl Simulation {
+    /// The instantaneous cell-centred field `kind` alone (NaN in solids), row-major
+    /// `nx * ny`: the same values as that member of [`Simulation::fields`], at a fifth of
+    /// the cost or less (what a live frame needs).
+    pub fn field(&self, kind: fields::FieldKind) -> Vec<f64> {
+        let m = &self.model;
+        fields::cell_field(&m.grid, &m.u, &m.v, &m.p, kind)
+    }
+
+    /// Geometry of the fields.
+    pub fn grid_info(&self) -> GridInfo {
+        GridInfo::of(&self.model.grid)
+    }
+
     /// Instantaneous cell-centred fields.
     pub fn fields(&self) -> Fields {
         Fields {

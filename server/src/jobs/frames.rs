@@ -10,8 +10,9 @@
 //! Depends on `mlemp_core::Fields` only; no HTTP here.
 
 use mlemp_core::Fields;
+use mlemp_core::fields::GridInfo;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 use tokio::sync::watch;
@@ -35,57 +36,12 @@ pub const MAX_SOLVER_SHARE: f64 = 0.015;
 /// Accepted range of `every_steps`.
 pub const EVERY_STEPS_RANGE: std::ops::RangeInclusive<u64> = 1..=1_000_000_000;
 
-/// A field a subscriber can ask for (the cell-centred fields of `mlemp_core::fields`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum FieldName {
-    /// x velocity.
-    U,
-    /// y velocity.
-    V,
-    /// Pressure.
-    P,
-    /// Speed |u|.
-    Speed,
-    /// Vorticity.
-    Vorticity,
-}
+/// A field a subscriber can ask for: the core's cell-centred fields.
+pub use mlemp_core::fields::FieldKind;
 
-impl FieldName {
-    /// Every field, in `mlemp_core::fields::FIELD_NAMES` order.
-    pub const ALL: [FieldName; 5] = [
-        FieldName::U,
-        FieldName::V,
-        FieldName::P,
-        FieldName::Speed,
-        FieldName::Vorticity,
-    ];
-
-    /// Parse `u | v | p | pressure | speed | vorticity`.
-    pub fn parse(s: &str) -> Option<FieldName> {
-        Some(match s {
-            "u" => FieldName::U,
-            "v" => FieldName::V,
-            "p" | "pressure" => FieldName::P,
-            "speed" => FieldName::Speed,
-            "vorticity" => FieldName::Vorticity,
-            _ => return None,
-        })
-    }
-
-    /// The name on the wire (as in `FIELD_NAMES`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FieldName::U => "u",
-            FieldName::V => "v",
-            FieldName::P => "p",
-            FieldName::Speed => "speed",
-            FieldName::Vorticity => "vorticity",
-        }
-    }
-
-    fn index(self) -> usize {
-        self as usize
-    }
+/// Parse a field name of the frame query: `u | v | p | pressure | speed | vorticity`.
+pub fn parse_field(s: &str) -> Option<FieldKind> {
+    FieldKind::parse(if s == "pressure" { "p" } else { s })
 }
 
 /// How the values of a frame are sent.
@@ -120,7 +76,7 @@ impl Encoding {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameRequest {
     /// The field to send.
-    pub field: FieldName,
+    pub field: FieldKind,
     /// How frames are encoded.
     pub encoding: Encoding,
     /// Send a frame at most every this many steps.
@@ -156,43 +112,61 @@ pub struct Frame {
     pub dx: f64,
     /// Cell height, L.
     pub dy: f64,
-    values: [Vec<f32>; 5],
+    /// The rendered fields (by [`FieldKind`] index); the others are `None`.
+    values: [Option<Vec<f32>>; 5],
     encoded: [[OnceLock<axum::body::Bytes>; 2]; 5],
 }
 
 impl Frame {
-    /// Convert cell-centred fields (f64, solids NaN) to a frame.
-    pub fn from_fields(f: &Fields) -> Frame {
-        let conv = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<f32>>();
-        let s = &f.fields;
+    /// Render the fields in `wanted` at `step`, `t` with `field` (called once per wanted
+    /// field: cell-centred f64 values, solids NaN), converted to f32.
+    pub fn render(
+        step: u64,
+        t: f64,
+        grid: GridInfo,
+        wanted: &[FieldKind],
+        mut field: impl FnMut(FieldKind) -> Vec<f64>,
+    ) -> Frame {
+        let mut values: [Option<Vec<f32>>; 5] = Default::default();
+        for &kind in wanted {
+            values[kind as usize] = Some(field(kind).iter().map(|x| *x as f32).collect());
+        }
         Frame {
-            step: f.step,
-            t: f.t,
-            nx: f.grid.nx,
-            ny: f.grid.ny,
-            dx: f.grid.dx,
-            dy: f.grid.dy,
-            values: [
-                conv(&s.u),
-                conv(&s.v),
-                conv(&s.p),
-                conv(&s.speed),
-                conv(&s.vorticity),
-            ],
+            step,
+            t,
+            nx: grid.nx,
+            ny: grid.ny,
+            dx: grid.dx,
+            dy: grid.dy,
+            values,
             encoded: Default::default(),
         }
     }
 
-    /// The values of `field`.
-    pub fn values(&self, field: FieldName) -> &[f32] {
-        &self.values[field.index()]
+    /// A frame holding every field of `f`.
+    pub fn from_fields(f: &Fields) -> Frame {
+        Frame::render(f.step, f.t, f.grid, &FieldKind::ALL, |kind| {
+            f.fields
+                .get(kind.name())
+                .map(<[f64]>::to_vec)
+                .unwrap_or_default()
+        })
     }
 
-    /// The binary message of `field` in `encoding` (encoded once, then shared).
-    pub fn encoded(&self, field: FieldName, encoding: Encoding) -> axum::body::Bytes {
-        self.encoded[field.index()][encoding.code() as usize]
-            .get_or_init(|| encode(self, field, encoding).into())
-            .clone()
+    /// The values of `field`, if this frame has it.
+    pub fn values(&self, field: FieldKind) -> Option<&[f32]> {
+        self.values[field as usize].as_deref()
+    }
+
+    /// The binary message of `field` in `encoding` (encoded once, then shared); `None` when
+    /// this frame does not hold `field`.
+    pub fn encoded(&self, field: FieldKind, encoding: Encoding) -> Option<axum::body::Bytes> {
+        let vals = self.values(field)?;
+        Some(
+            self.encoded[field as usize][encoding.code() as usize]
+                .get_or_init(|| encode(self, field, vals, encoding).into())
+                .clone(),
+        )
     }
 }
 
@@ -211,8 +185,7 @@ impl Frame {
 /// | 40 | f32, f32 | dx, dy, L |
 /// | 48 | L bytes | field name (ASCII), zero-padded to a multiple of 4 |
 /// | 48 + pad(L) | nx ny values | f32, or u8 levels |
-pub fn encode(frame: &Frame, field: FieldName, encoding: Encoding) -> Vec<u8> {
-    let vals = frame.values(field);
+pub fn encode(frame: &Frame, field: FieldKind, vals: &[f32], encoding: Encoding) -> Vec<u8> {
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     for &v in vals.iter().filter(|v| v.is_finite()) {
         lo = lo.min(v);
@@ -221,7 +194,7 @@ pub fn encode(frame: &Frame, field: FieldName, encoding: Encoding) -> Vec<u8> {
     if lo > hi {
         (lo, hi) = (f32::NAN, f32::NAN);
     }
-    let name = field.as_str().as_bytes();
+    let name = field.name().as_bytes();
     let padded = name.len().div_ceil(4) * 4;
     let width = match encoding {
         Encoding::F32 => 4,
@@ -279,6 +252,8 @@ pub struct Frames {
     min_steps: AtomicU64,
     /// Smallest `every_ms` of the subscribers (u64::MAX when none asks by time).
     min_ms: AtomicU64,
+    /// The fields some subscriber asks for (bit `1 << FieldKind as u8`).
+    wanted: AtomicU8,
     /// A new or changed subscriber: render at the next step.
     urgent: AtomicBool,
     /// Step, time and cost of the last rendered frame (touched by the solver thread only).
@@ -294,6 +269,7 @@ impl Default for Frames {
             subscribers: AtomicUsize::new(0),
             min_steps: AtomicU64::new(u64::MAX),
             min_ms: AtomicU64::new(u64::MAX),
+            wanted: AtomicU8::new(0),
             urgent: AtomicBool::new(false),
             last: Mutex::new(None),
             slot: watch::channel(None).0,
@@ -303,8 +279,9 @@ impl Default for Frames {
 
 impl Frames {
     /// Solver side, after a step: when a subscriber wants a frame and the fastest requested
-    /// interval has passed since the last one, `render` it and publish it (replacing the old).
-    pub fn offer(&self, step: u64, render: impl FnOnce() -> Frame) {
+    /// interval has passed since the last one, `render` the fields the subscribers ask for
+    /// (its argument) and publish the frame (replacing the old).
+    pub fn offer(&self, step: u64, render: impl FnOnce(&[FieldKind]) -> Frame) {
         if self.subscribers.load(Ordering::Relaxed) == 0 {
             return;
         }
@@ -329,7 +306,12 @@ impl Frames {
             return;
         }
         self.urgent.store(false, Ordering::Relaxed);
-        let frame = render();
+        let bits = self.wanted.load(Ordering::Relaxed);
+        let wanted: Vec<FieldKind> = FieldKind::ALL
+            .into_iter()
+            .filter(|&k| bits & (1 << k as u8) != 0)
+            .collect();
+        let frame = render(&wanted);
         *last = Some((step, now, now.elapsed()));
         drop(last);
         self.slot.send_replace(Some(Arc::new(frame)));
@@ -365,6 +347,11 @@ impl Frames {
             .store(min_steps.unwrap_or(u64::MAX), Ordering::Relaxed);
         self.min_ms
             .store(min_ms.unwrap_or(u64::MAX), Ordering::Relaxed);
+        let wanted = d
+            .requests
+            .values()
+            .fold(0u8, |bits, r| bits | (1 << r.field as u8));
+        self.wanted.store(wanted, Ordering::Relaxed);
         self.subscribers.store(d.requests.len(), Ordering::Relaxed);
         self.urgent.store(true, Ordering::Relaxed);
     }
@@ -400,9 +387,13 @@ impl FrameSubscription {
             let frame = self.rx.borrow_and_update().clone();
             let Some(frame) = frame else { continue };
             let now = Instant::now();
-            if self.request.due(self.last_sent, frame.step, now) {
+            // a frame rendered before this subscriber's field was asked for lacks it: the
+            // next one (rendered at once: the request marked the demand urgent) has it
+            if self.request.due(self.last_sent, frame.step, now)
+                && let Some(b) = frame.encoded(self.request.field, self.request.encoding)
+            {
                 self.last_sent = Some((frame.step, now));
-                return Some(frame.encoded(self.request.field, self.request.encoding));
+                return Some(b);
             }
         }
     }
@@ -448,7 +439,7 @@ mod tests {
 
     fn req(every_steps: Option<u64>, every_ms: Option<u64>) -> FrameRequest {
         FrameRequest {
-            field: FieldName::Speed,
+            field: FieldKind::Speed,
             encoding: Encoding::U8,
             every_steps,
             every_ms,
@@ -458,7 +449,7 @@ mod tests {
     #[test]
     fn u8_frame_header_and_levels_follow_the_documented_layout() {
         let f = Frame::from_fields(&fields(7, vec![1.0, 2.0, f64::NAN, 3.0]));
-        let b = encode(&f, FieldName::Speed, Encoding::U8);
+        let b = f.encoded(FieldKind::Speed, Encoding::U8).unwrap();
         assert_eq!(&b[0..4], MAGIC);
         assert_eq!(b[4], 1);
         assert_eq!(b[5], 5);
@@ -477,7 +468,7 @@ mod tests {
     #[test]
     fn f32_frame_carries_the_values_and_nan_solids() {
         let f = Frame::from_fields(&fields(1, vec![0.25, f64::NAN]));
-        let b = encode(&f, FieldName::Speed, Encoding::F32);
+        let b = f.encoded(FieldKind::Speed, Encoding::F32).unwrap();
         assert_eq!(b.len(), 56 + 8);
         assert_eq!(f32::from_le_bytes(b[56..60].try_into().unwrap()), 0.25);
         assert!(f32::from_le_bytes(b[60..64].try_into().unwrap()).is_nan());
@@ -487,7 +478,7 @@ mod tests {
     fn nothing_is_rendered_without_a_subscriber_and_rendering_follows_the_fastest_interval() {
         let frames = Arc::new(Frames::default());
         let mut renders = 0;
-        frames.offer(1, || {
+        frames.offer(1, |_| {
             renders += 1;
             Frame::from_fields(&fields(1, vec![1.0]))
         });
@@ -497,7 +488,7 @@ mod tests {
         for step in 1..=21 {
             // steps of 2 ms: far longer than a render / MAX_SOLVER_SHARE
             std::thread::sleep(Duration::from_millis(2));
-            frames.offer(step, || {
+            frames.offer(step, |_| {
                 renders += 1;
                 Frame::from_fields(&fields(step, vec![1.0]))
             });
@@ -507,7 +498,7 @@ mod tests {
         drop(b);
         drop(a);
         assert_eq!(frames.subscribers(), 0);
-        frames.offer(100, || {
+        frames.offer(100, |_| {
             renders += 1;
             Frame::from_fields(&fields(100, vec![1.0]))
         });
@@ -516,23 +507,38 @@ mod tests {
 
     #[test]
     fn an_expensive_render_waits_for_its_budget() {
+        // The contract: after a render that took c, the next starts no sooner than
+        // c / MAX_SOLVER_SHARE later, and rendering resumes after that. Checked against the
+        // measured render times (a loaded machine stretches the 2 ms sleep; the bound follows).
         let frames = Arc::new(Frames::default());
         let _sub = frames.subscribe(req(Some(1), None));
-        let mut renders = 0;
+        let mut renders: Vec<(Instant, Duration)> = Vec::new();
         let t0 = Instant::now();
         let mut step = 0;
-        // a 2 ms render may run at most once per 2 / MAX_SOLVER_SHARE = 133 ms
-        while t0.elapsed() < Duration::from_millis(300) {
+        while renders.len() < 3 && t0.elapsed() < Duration::from_secs(10) {
             step += 1;
-            frames.offer(step, || {
-                renders += 1;
+            frames.offer(step, |_| {
+                let start = Instant::now();
                 std::thread::sleep(Duration::from_millis(2));
+                renders.push((start, start.elapsed()));
                 Frame::from_fields(&fields(step, vec![1.0]))
             });
             std::thread::sleep(Duration::from_millis(1));
         }
-        assert!(step > 50, "{step} steps");
-        assert!((2..=3).contains(&renders), "{renders} renders in 300 ms");
+        assert_eq!(renders.len(), 3, "rendering resumed after its budget");
+        for w in renders.windows(2) {
+            let ((t_a, cost), (t_b, _)) = (w[0], w[1]);
+            let gap = t_b.duration_since(t_a).as_secs_f64();
+            assert!(
+                gap >= cost.as_secs_f64() / MAX_SOLVER_SHARE,
+                "gap {gap:.4} s after a render of {:.4} s",
+                cost.as_secs_f64()
+            );
+        }
+        assert!(
+            step > 3 * 2,
+            "the steps between renders skipped rendering ({step} steps)"
+        );
     }
 
     #[tokio::test]
@@ -541,7 +547,7 @@ mod tests {
         let mut sub = frames.subscribe(req(Some(1), None));
         for step in 1..=50 {
             std::thread::sleep(Duration::from_millis(2));
-            frames.offer(step, || {
+            frames.offer(step, |_| {
                 Frame::from_fields(&fields(step, vec![step as f64]))
             });
         }

@@ -156,8 +156,14 @@ impl Monitor for JobMonitor<'_> {
             *lock(&self.live.snapshot) = Some(Arc::new(snap));
             self.live.snapshot_ready.notify_waiters();
         }
-        self.live.frames.offer(clock.iteration, || {
-            super::frames::Frame::from_fields(&sim.fields())
+        self.live.frames.offer(clock.iteration, |wanted| {
+            super::frames::Frame::render(
+                clock.iteration,
+                clock.time,
+                sim.grid_info(),
+                wanted,
+                |k| sim.field(k),
+            )
         });
         let every = self.mgr.cfg.checkpoint_every;
         if every > 0 && clock.iteration >= self.last_checkpoint + every {

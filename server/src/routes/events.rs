@@ -13,8 +13,8 @@
 use crate::error::{ApiError, ApiResult, ErrorCode, Problem};
 use crate::extract::{ApiPath, ApiQuery};
 use crate::jobs::frames::{
-    DEFAULT_EVERY_MS, EVERY_MS_RANGE, EVERY_STEPS_RANGE, Encoding, FieldName, FrameRequest,
-    FrameSubscription,
+    DEFAULT_EVERY_MS, EVERY_MS_RANGE, EVERY_STEPS_RANGE, Encoding, FieldKind, FrameRequest,
+    FrameSubscription, parse_field,
 };
 use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
@@ -80,7 +80,7 @@ fn frame_request(
     every_ms: Option<u64>,
     every_steps: Option<u64>,
 ) -> Result<FrameRequest, String> {
-    let field = FieldName::parse(field).ok_or_else(|| {
+    let field = parse_field(field).ok_or_else(|| {
         format!("frames: unknown field `{field}` (u | v | p | speed | vorticity)")
     })?;
     let encoding = match encoding {
@@ -431,7 +431,7 @@ mod tests {
         let r = frame_request("pressure", None, None, None).unwrap();
         assert_eq!(
             (r.field, r.encoding, r.every_ms, r.every_steps),
-            (FieldName::P, Encoding::U8, Some(DEFAULT_EVERY_MS), None)
+            (FieldKind::P, Encoding::U8, Some(DEFAULT_EVERY_MS), None)
         );
     }
 }
