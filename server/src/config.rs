@@ -37,6 +37,14 @@ impl std::str::FromStr for Retention {
     }
 }
 
+/// What a `mlemp-server` process does besides the default API node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::Subcommand)]
+pub enum Role {
+    /// Run jobs from the shared store (`--store postgres://...`, required) with no HTTP:
+    /// `mlemp-server worker --store URL [--threads T] [--workers N]`.
+    Worker,
+}
+
 /// Default `--max-cells`.
 pub const DEFAULT_MAX_CELLS: u64 = 1 << 20;
 
@@ -60,15 +68,31 @@ pub struct Config {
     /// Queued jobs accepted before submissions are refused with 429.
     #[arg(long, env = "MLEMP_MAX_QUEUE", default_value_t = 64)]
     pub max_queue: usize,
-    /// Jobs run at once.
-    #[arg(long, env = "MLEMP_WORKERS", default_value_t = 1)]
+    /// Jobs run at once (with `--store postgres://...`, 0 runs an API node that only serves).
+    #[arg(long, env = "MLEMP_WORKERS", default_value_t = 1, global = true)]
     pub workers: usize,
     /// Solver threads per running job. Default: available cores / workers.
-    #[arg(long, env = "MLEMP_THREADS")]
+    #[arg(long, env = "MLEMP_THREADS", global = true)]
     pub threads: Option<usize>,
     /// Checkpoint running jobs every this many steps (0: never).
-    #[arg(long, env = "MLEMP_CHECKPOINT_EVERY", default_value_t = 200)]
+    #[arg(
+        long,
+        env = "MLEMP_CHECKPOINT_EVERY",
+        default_value_t = 200,
+        global = true
+    )]
     pub checkpoint_every: u64,
+    /// Shared store: `postgres://USER@HOST:PORT/DB` (every API node and worker on the same
+    /// database shares one queue). Default: the embedded redb store in `--data-dir`.
+    #[arg(long, env = "MLEMP_STORE", global = true)]
+    pub store: Option<String>,
+    /// Lease of a job claimed from a shared store, ms: another worker takes the job over this
+    /// long after its worker's last heartbeat (every third of it).
+    #[arg(long, env = "MLEMP_LEASE_MS", default_value_t = 15_000, global = true)]
+    pub lease_ms: u64,
+    /// Role of this process. Default: an API node (HTTP + websocket, with `--workers` workers).
+    #[command(subcommand)]
+    pub role: Option<Role>,
     /// Largest accepted request body, bytes.
     #[arg(long, env = "MLEMP_MAX_BODY_BYTES", default_value_t = 1 << 20)]
     pub max_body_bytes: usize,
@@ -116,6 +140,9 @@ impl Config {
             workers: 1,
             threads: None,
             checkpoint_every: 200,
+            store: None,
+            lease_ms: 15_000,
+            role: None,
             max_body_bytes: 1 << 20,
             max_cells: DEFAULT_MAX_CELLS,
             max_particles: 16 << 20,

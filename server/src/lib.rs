@@ -82,6 +82,117 @@ impl Server {
     }
 }
 
+/// Where the store of `cfg` lives, for messages: the redb file, or the database URL without
+/// its password.
+fn store_label(cfg: &Config) -> String {
+    match &cfg.store {
+        Some(url) => match (url.find("://"), url.rfind('@')) {
+            (Some(s), Some(at)) if at > s => {
+                let cred = &url[s + 3..at];
+                let user = cred.split(':').next().unwrap_or("");
+                format!("{}{user}{}", &url[..s + 3], &url[at..])
+            }
+            _ => url.clone(),
+        },
+        None => cfg.data_dir().join("mlemp.redb").display().to_string(),
+    }
+}
+
+/// Open the store `cfg` names (redb in the data directory, or `--store postgres://...`).
+///
+/// # Errors
+/// The URL is not a supported store, or the store cannot be opened.
+pub fn open_store(cfg: &Config) -> Result<Arc<dyn store::Store>, store::StoreError> {
+    match cfg.store.as_deref() {
+        None => Ok(Arc::new(store::RedbStore::open(&cfg.data_dir())?)),
+        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => {
+            #[cfg(feature = "postgres")]
+            {
+                Ok(Arc::new(store::PgStore::open(url)?))
+            }
+            #[cfg(not(feature = "postgres"))]
+            {
+                Err(store::StoreError::Other(
+                    "--store postgres://...: this mlemp-server was built without the `postgres` feature".into(),
+                ))
+            }
+        }
+        Some(_) => Err(store::StoreError::Other(
+            "--store: expected a postgres://USER@HOST:PORT/DB URL (without --store the embedded redb store in --data-dir is used)".into(),
+        )),
+    }
+}
+
+/// Open the store and the job system of `cfg` (off the async runtime).
+async fn open_jobs(cfg: &Config) -> Result<Arc<JobManager>, StartError> {
+    let file = store_label(cfg);
+    let store_error = |err| StartError::Store {
+        file: file.clone(),
+        err,
+    };
+    let job_cfg = JobConfig {
+        workers: if cfg.store.is_some() {
+            cfg.workers
+        } else {
+            cfg.workers.max(1)
+        },
+        threads: cfg.threads(),
+        max_queue: cfg.max_queue,
+        checkpoint_every: cfg.checkpoint_every,
+        panic_after_step: None,
+        keep_finished: cfg.keep_finished,
+    };
+    let lease =
+        jobs::LeaseConfig::with_lease(std::time::Duration::from_millis(cfg.lease_ms.max(3)));
+    let c = cfg.clone();
+    tokio::task::spawn_blocking(move || -> Result<_, store::StoreError> {
+        let store = open_store(&c)?;
+        JobManager::open_with(store, job_cfg, lease)
+    })
+    .await
+    .map_err(|e| store_error(store::StoreError::Other(e.to_string())))?
+    .map_err(store_error)
+}
+
+/// The worker role (`mlemp-server worker --store URL`): run jobs from the shared store with no
+/// HTTP until `signal` completes, then interrupt the running jobs (they checkpoint and give up
+/// their leases, so another worker resumes them at once).
+///
+/// # Errors
+/// No shared store is configured, or it cannot be opened.
+pub async fn run_worker(
+    cfg: Config,
+    signal: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), StartError> {
+    if cfg.store.is_none() {
+        return Err(StartError::Store {
+            file: "--store".into(),
+            err: store::StoreError::Other(
+                "the worker role needs a shared store: --store postgres://USER@HOST:PORT/DB".into(),
+            ),
+        });
+    }
+    let mut cfg = cfg;
+    cfg.workers = cfg.workers.max(1);
+    let jobs = open_jobs(&cfg).await?;
+    let node = jobs
+        .store()
+        .shared()
+        .map(|q| q.node_id().to_string())
+        .unwrap_or_default();
+    tracing::info!(%node, workers = jobs.config().workers, threads = jobs.config().threads, "worker ready");
+    println!("mlemp-server worker {node} ready");
+    signal.await;
+    tracing::info!("worker stopping: checkpointing running jobs, releasing their leases");
+    tokio::task::spawn_blocking(move || jobs.shutdown())
+        .await
+        .map_err(|e| StartError::Store {
+            file: "shutdown".into(),
+            err: store::StoreError::Other(e.to_string()),
+        })?;
+    Ok(())
+}
+
 /// Open the store, resume its jobs and serve on `cfg.bind` until [`Server::stop`].
 ///
 /// # Errors
@@ -98,34 +209,12 @@ pub async fn start_with_shutdown(
     cfg: Config,
     signal: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<Server, StartError> {
-    let dir = cfg.data_dir();
-    let file = dir.join("mlemp.redb").display().to_string();
-    let store_error = |err| StartError::Store {
-        file: file.clone(),
-        err,
-    };
-    let job_cfg = JobConfig {
-        workers: cfg.workers.max(1),
-        threads: cfg.threads(),
-        max_queue: cfg.max_queue,
-        checkpoint_every: cfg.checkpoint_every,
-        panic_after_step: None,
-        keep_finished: cfg.keep_finished,
-    };
     if let Some((before, after)) = serve::raise_fd_limit()
         && after > before
     {
         tracing::info!(before, after, "raised the soft open-file limit");
     }
-    let (store, jobs) = tokio::task::spawn_blocking(move || -> Result<_, store::StoreError> {
-        let store: Arc<dyn store::Store> = Arc::new(store::RedbStore::open(&dir)?);
-        let jobs = JobManager::open(store.clone(), job_cfg)?;
-        Ok((store, jobs))
-    })
-    .await
-    .map_err(|e| store_error(store::StoreError::Other(e.to_string())))?
-    .map_err(store_error)?;
-    drop(store);
+    let jobs = open_jobs(&cfg).await?;
     let listener = tokio::net::TcpListener::bind(&cfg.bind)
         .await
         .map_err(|err| StartError::Bind {
@@ -148,7 +237,7 @@ pub async fn start_with_shutdown(
         max_connections: cfg.max_connections,
     };
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    tracing::info!(%addr, data_dir = %cfg.data_dir().display(), workers = jobs.config().workers, threads = jobs.config().threads, "listening");
+    tracing::info!(%addr, store = %store_label(&cfg), workers = jobs.config().workers, threads = jobs.config().threads, "listening");
     let task = tokio::spawn(async move {
         let shutdown = async move {
             tokio::select! {

@@ -48,6 +48,15 @@ async fn main() -> ExitCode {
         )
         .with_ansi(std::io::stdout().is_terminal())
         .init();
+    if cfg.role == Some(mlemp_server::config::Role::Worker) {
+        return match mlemp_server::run_worker(cfg, signal()).await {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("mlemp-server worker: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     let server = match mlemp_server::start_with_shutdown(cfg, signal()).await {
         Ok(s) => s,
         Err(e) => {

@@ -2,34 +2,35 @@
 //! that runs one job at a time), cancellation, live state and event fan-out, and recovery after
 //! a restart. Jobs are persisted through [`crate::store::Store`]; HTTP lives in `routes/`.
 
+mod codec;
+mod finish;
 pub mod frames;
+mod live;
 pub use crate::record as model;
+mod recovery;
+pub mod shared;
 mod worker;
+
+pub use codec::{fnv1a, from_msgpack, to_msgpack};
+pub use live::{FieldSource, Live, Msg, Snapshot, Subscription};
+pub use shared::LeaseConfig;
 
 use crate::config::Retention;
 use crate::store::{IdempotencyEntry, Store, StoreError};
 use crate::time::now_ms;
-use mlemp_core::particles::Particles;
-use mlemp_core::{CancelToken, Diagnostics, Fields, RunResult, Scene, simulation::VERSION};
-use model::{Event, JobReason, JobRecord, JobStatus, Progress, RestartFrom, RestartInfo};
-use serde::{Deserialize, Serialize};
+use finish::{job_done, synthetic_result};
+use mlemp_core::Scene;
+use model::{JobRecord, JobStatus, Progress};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
-use std::time::{Duration, Instant};
-use tokio::sync::{Notify, broadcast};
+use std::time::Duration;
 
 /// Internal (not run-directory) files stored with a finished job: the final fields and
 /// particles in MessagePack, so every format and field name can be served bit-exactly.
 pub const FIELDS_BIN: &str = "_fields.msgpack";
 /// Internal file holding a finished job's final particles in MessagePack.
 pub const PARTICLES_BIN: &str = "_particles.msgpack";
-
-/// Capacity of each job's event ring (shared by its subscribers; a subscriber that falls
-/// further behind is resynced with a snapshot).
-const EVENT_CAPACITY: usize = 64;
-/// Diagnostics records a snapshot event carries.
-const RECENT: usize = 32;
 
 /// Runtime settings of the job system.
 #[derive(Debug, Clone)]
@@ -56,133 +57,6 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// An event message as sent on a job's broadcast channel (JSON text, serialised once).
-#[derive(Debug, Clone)]
-pub struct Msg {
-    /// The event as JSON text.
-    pub text: Arc<str>,
-    /// The final state event of the job.
-    pub is_final: bool,
-}
-
-fn msg(event: &Event, is_final: bool) -> Msg {
-    Msg {
-        text: serde_json::to_string(event).unwrap_or_default().into(),
-        is_final,
-    }
-}
-
-/// The latest fields and particles of a running job.
-#[derive(Debug)]
-pub struct Snapshot {
-    /// The cell-centred fields.
-    pub fields: Fields,
-    /// The particles.
-    pub particles: Particles,
-    /// When the snapshot was taken.
-    pub taken: Instant,
-}
-
-/// A job that is queued or running: its current record and the channels to observe and stop it.
-#[derive(Debug)]
-pub struct Live {
-    /// The job id.
-    pub id: String,
-    cancel: CancelToken,
-    /// Set at shutdown: stop at the next step and checkpoint (not a cancellation).
-    interrupt: AtomicBool,
-    state: Mutex<LiveState>,
-    events: broadcast::Sender<Msg>,
-    snapshot: Mutex<Option<Arc<Snapshot>>>,
-    want_snapshot: AtomicBool,
-    snapshot_ready: Notify,
-    /// The latest live field frame (websocket subscribers).
-    pub frames: Arc<frames::Frames>,
-}
-
-#[derive(Debug)]
-struct LiveState {
-    job: JobRecord,
-    /// Every diagnostics record of the current run so far (diagnostics.csv at the end).
-    records: Vec<Diagnostics>,
-}
-
-impl Live {
-    fn new(job: JobRecord) -> Arc<Live> {
-        let (events, _) = broadcast::channel(EVENT_CAPACITY);
-        Arc::new(Live {
-            id: job.id.clone(),
-            cancel: CancelToken::new(),
-            interrupt: AtomicBool::new(false),
-            state: Mutex::new(LiveState {
-                job,
-                records: Vec::new(),
-            }),
-            events,
-            snapshot: Mutex::new(None),
-            want_snapshot: AtomicBool::new(false),
-            snapshot_ready: Notify::new(),
-            frames: Arc::default(),
-        })
-    }
-
-    /// The current record.
-    pub fn job(&self) -> JobRecord {
-        lock(&self.state).job.clone()
-    }
-
-    /// Update the record and broadcast a state event (under the state lock, so subscribers
-    /// that snapshot under the same lock never miss or duplicate an event).
-    fn set_state(&self, f: impl FnOnce(&mut JobRecord)) -> JobRecord {
-        let mut st = lock(&self.state);
-        f(&mut st.job);
-        let job = st.job.clone();
-        let is_final = job.status.is_final();
-        let _ = self.events.send(msg(
-            &Event::State {
-                job: job.view(now_ms()),
-            },
-            is_final,
-        ));
-        job
-    }
-
-    fn snapshot_event(st: &LiveState, resync: bool) -> Event {
-        let n = st.records.len();
-        Event::Snapshot {
-            job: st.job.view(now_ms()),
-            recent: st.records[n.saturating_sub(RECENT)..].to_vec(),
-            resync,
-        }
-    }
-
-    /// A snapshot event and a receiver for everything after it.
-    pub fn subscribe(&self, resync: bool) -> (Event, JobRecord, broadcast::Receiver<Msg>) {
-        let st = lock(&self.state);
-        (
-            Self::snapshot_event(&st, resync),
-            st.job.clone(),
-            self.events.subscribe(),
-        )
-    }
-}
-
-/// What a websocket subscriber gets.
-pub enum Subscription {
-    /// The job is queued or running: follow its events.
-    Live(Arc<Live>),
-    /// The job has finished: its stored record.
-    Finished(Box<JobRecord>),
-}
-
-/// Where a job's fields come from.
-pub enum FieldSource {
-    /// Stored final fields of a finished job.
-    Stored(Box<JobRecord>),
-    /// The latest snapshot of a running job.
-    Snapshot(Arc<Snapshot>),
-}
-
 /// Why a submission was refused.
 #[derive(Debug)]
 pub enum SubmitError {
@@ -206,32 +80,6 @@ impl From<StoreError> for SubmitError {
     fn from(e: StoreError) -> Self {
         SubmitError::Store(e)
     }
-}
-
-/// A checkpoint as stored: the core's full state. The diagnostics records are appended beside
-/// it in batches ([`crate::store::RecordBatch`]), so a checkpoint costs the same at every step.
-#[derive(Serialize)]
-struct CheckpointRef<'a> {
-    checkpoint: &'a mlemp_core::Checkpoint,
-}
-
-#[derive(Deserialize)]
-struct StoredCheckpoint {
-    checkpoint: mlemp_core::Checkpoint,
-    /// Records stored inside the checkpoint by servers before record batches (read only).
-    #[serde(default)]
-    records: Vec<Diagnostics>,
-}
-
-/// MessagePack with named fields (the core's scene uses internally tagged enums and skipped
-/// fields, which need a self-describing encoding; floats stay bit-exact).
-pub fn to_msgpack<T: Serialize + ?Sized>(v: &T) -> Result<Vec<u8>, StoreError> {
-    rmp_serde::to_vec_named(v).map_err(|e| StoreError::Other(format!("encoding: {e}")))
-}
-
-/// Decode [`to_msgpack`] output.
-pub fn from_msgpack<T: serde::de::DeserializeOwned>(b: &[u8]) -> Result<T, StoreError> {
-    rmp_serde::from_slice(b).map_err(|e| StoreError::Other(format!("decoding: {e}")))
 }
 
 /// What `DELETE /v1/jobs/{id}` found.
@@ -270,6 +118,11 @@ pub struct JobManager {
     /// Jobs with a stored value that failed its checksum.
     damaged: Mutex<HashSet<String>>,
     stats: Mutex<RunStats>,
+    /// Lease settings on a shared queue (unused with a local queue).
+    lease: LeaseConfig,
+    /// Stops the heartbeat thread (after the workers have stopped).
+    hb_stop: AtomicBool,
+    heartbeat: Mutex<Option<std::thread::JoinHandle<()>>>,
 }
 
 impl std::fmt::Debug for JobManager {
@@ -280,16 +133,6 @@ impl std::fmt::Debug for JobManager {
     }
 }
 
-/// FNV-1a 64 of `bytes` (stable across builds, for idempotency keys).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
 impl JobManager {
     /// Open the job system on `store`: re-queue interrupted and queued jobs (interrupted ones
     /// resume from their checkpoint or from the start, recorded in `restart`), then start the
@@ -298,37 +141,35 @@ impl JobManager {
     /// # Errors
     /// The store cannot be read, or a worker pool cannot be built.
     pub fn open(store: Arc<dyn Store>, cfg: JobConfig) -> Result<Arc<JobManager>, StoreError> {
+        Self::open_with(store, cfg, LeaseConfig::default())
+    }
+
+    /// As [`JobManager::open`], with the lease settings used when `store` is shared
+    /// ([`Store::shared`]). On a shared store nothing is re-queued at start (another node may
+    /// hold the jobs: leases decide), `cfg.workers` may be 0 (an API node that only serves), and
+    /// the workers claim jobs from the database instead of a local queue.
+    ///
+    /// # Errors
+    /// As [`JobManager::open`].
+    pub fn open_with(
+        store: Arc<dyn Store>,
+        cfg: JobConfig,
+        lease: LeaseConfig,
+    ) -> Result<Arc<JobManager>, StoreError> {
+        let shared = store.shared().is_some();
         let mut resumed = Vec::new();
         let mut queued = Vec::new();
         let now = now_ms();
-        for mut job in store.list_jobs()? {
+        let local = if shared {
+            Vec::new()
+        } else {
+            store.list_jobs()?
+        };
+        for mut job in local {
             match job.status {
                 JobStatus::Running => {
-                    let cp = store.get_checkpoint(&job.id)?.is_some();
-                    let from = if cp {
-                        RestartFrom::Checkpoint
-                    } else {
-                        RestartFrom::Start
-                    };
-                    let at = if cp {
-                        job.checkpoint_progress.unwrap_or_default()
-                    } else {
-                        Progress {
-                            t_end: job.progress.t_end,
-                            ..Progress::default()
-                        }
-                    };
-                    job.status = JobStatus::Queued;
-                    job.restarts += 1;
-                    job.restart = Some(RestartInfo {
-                        from,
-                        step: at.step,
-                        at_ms: now,
-                    });
-                    job.progress = at;
-                    job.started_ms = None;
+                    recovery::requeue_interrupted(store.as_ref(), &mut job, now)?;
                     store.put_job(&job)?;
-                    tracing::info!(job = %job.id, from = ?from, step = at.step, "resuming interrupted job");
                     resumed.push(Live::new(job));
                 }
                 JobStatus::Queued => queued.push(Live::new(job)),
@@ -354,9 +195,25 @@ impl JobManager {
             workers: Mutex::new(Vec::new()),
             damaged: Mutex::new(HashSet::new()),
             stats: Mutex::new(RunStats::default()),
+            lease,
+            hb_stop: AtomicBool::new(false),
+            heartbeat: Mutex::new(None),
         });
         mgr.prune()?;
-        for w in 0..cfg.workers.max(1) {
+        let workers = if shared {
+            cfg.workers
+        } else {
+            cfg.workers.max(1)
+        };
+        if shared && workers > 0 {
+            let m = mgr.clone();
+            let h = std::thread::Builder::new()
+                .name("mlemp-heartbeat".into())
+                .spawn(move || shared::heartbeat(m))
+                .map_err(|e| StoreError::Other(format!("starting the heartbeat: {e}")))?;
+            *lock(&mgr.heartbeat) = Some(h);
+        }
+        for w in 0..workers {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(cfg.threads.max(1))
                 .thread_name(move |i| format!("mlemp-w{w}-t{i}"))
@@ -424,10 +281,16 @@ impl JobManager {
             if g.stopping {
                 return Err(SubmitError::ShuttingDown);
             }
-            if g.queue.len() >= self.cfg.max_queue {
+            if self.store.shared().is_none() && g.queue.len() >= self.cfg.max_queue {
                 return Err(SubmitError::QueueFull {
                     queued: g.queue.len(),
                 });
+            }
+        }
+        if let Some(q) = self.store.shared() {
+            let queued = q.queued_count()?;
+            if queued >= self.cfg.max_queue {
+                return Err(SubmitError::QueueFull { queued });
             }
         }
         let id = self.new_id();
@@ -462,19 +325,25 @@ impl JobManager {
         };
         self.store
             .create_job(&job, &to_msgpack(scene)?, key.map(|k| (k, &entry)))?;
-        let live = Live::new(job.clone());
-        let mut g = lock(&self.inner);
-        g.live.insert(id, live.clone());
-        g.queue.push_back(live);
-        drop(g);
+        if self.store.shared().is_none() {
+            let live = Live::new(job.clone());
+            let mut g = lock(&self.inner);
+            g.live.insert(id, live.clone());
+            g.queue.push_back(live);
+        }
+        // a local worker picks it up now (on a shared queue: claims it, or another node does)
         self.cv.notify_one();
         tracing::info!(job = %job.id, name = %job.name, "job queued");
         Ok((job, true))
     }
 
-    /// Number of queued (not running) jobs.
+    /// Number of queued (not running) jobs (on a shared queue: in the database, 0 when it
+    /// cannot be reached).
     pub fn queued(&self) -> usize {
-        lock(&self.inner).queue.len()
+        match self.store.shared() {
+            Some(q) => q.queued_count().unwrap_or(0),
+            None => lock(&self.inner).queue.len(),
+        }
     }
 
     /// Seconds until the queue has drained: mean run time of the jobs this process finished x
@@ -518,6 +387,12 @@ impl JobManager {
     pub fn delete(&self, id: &str) -> Result<Deleted, StoreError> {
         if let Some(l) = self.live(id) {
             return Ok(Deleted::NotFinished(l.job().status));
+        }
+        if self.store.shared().is_some()
+            && let Some(j) = self.store.get_job(id)?
+            && !j.status.is_final()
+        {
+            return Ok(Deleted::NotFinished(j.status));
         }
         let out = if self.store.delete_job(id)? {
             Deleted::Removed
@@ -633,7 +508,14 @@ impl JobManager {
             // set the token first, then read the progress: the run stops at most one step later
             l.cancel.cancel();
             let job = l.set_state(|j| j.cancel_requested = true);
+            if let Some(q) = self.store.shared() {
+                q.request_cancel(id)?;
+            }
             return Ok(Some(job));
+        }
+        if let Some(q) = self.store.shared() {
+            // the worker holding it (on any node) cancels it at its next heartbeat
+            q.request_cancel(id)?;
         }
         self.store.get_job(id)
     }
@@ -697,6 +579,9 @@ impl JobManager {
 
     /// Next job for a worker (blocks); None once stopping.
     fn next(&self) -> Option<Arc<Live>> {
+        if let Some(q) = self.store.shared() {
+            return shared::next(self, q);
+        }
         let mut g = lock(&self.inner);
         loop {
             if g.stopping {
@@ -710,63 +595,6 @@ impl JobManager {
                 .wait(g)
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
         }
-    }
-
-    /// Store a finished job (files + final record, checkpoint dropped), then announce it.
-    fn finish(
-        &self,
-        live: &Live,
-        job: JobRecord,
-        scene: &Scene,
-        result: &RunResult,
-        records: &[Diagnostics],
-        out: Option<(&Fields, &Particles)>,
-    ) -> Result<(), StoreError> {
-        let mut files: Vec<(String, Vec<u8>)> = match out {
-            Some((fields, particles)) => {
-                let mut f: Vec<(String, Vec<u8>)> =
-                    mlemp_core::output::run_directory(scene, result, records, fields)
-                        .into_iter()
-                        .map(|(n, b)| (n.to_string(), b))
-                        .collect();
-                f.push((FIELDS_BIN.into(), to_msgpack(fields)?));
-                f.push((PARTICLES_BIN.into(), to_msgpack(particles)?));
-                f
-            }
-            None => vec![
-                (
-                    "scene.json".into(),
-                    serde_json::to_string_pretty(scene)
-                        .unwrap_or_default()
-                        .into_bytes(),
-                ),
-                (
-                    "result.json".into(),
-                    serde_json::to_string_pretty(result)
-                        .unwrap_or_default()
-                        .into_bytes(),
-                ),
-                (
-                    "diagnostics.csv".into(),
-                    mlemp_core::output::diagnostics_csv(records).into_bytes(),
-                ),
-            ],
-        };
-        files.sort_by(|a, b| a.0.cmp(&b.0));
-        self.store.finish_job(&job, &files)?;
-        lock(&self.inner).live.remove(&live.id);
-        if let (Some(start), Some(end)) = (job.started_ms, job.finished_ms) {
-            let mut st = lock(&self.stats);
-            st.jobs += 1;
-            st.total_s += end.saturating_sub(start) as f64 / 1000.0;
-        }
-        live.set_state(|j| *j = job.clone());
-        live.snapshot_ready.notify_waiters();
-        tracing::info!(job = %job.id, status = ?job.status, reason = ?job.reason, steps = job.progress.step, "job finished");
-        if let Err(e) = self.prune() {
-            tracing::warn!(error = %e, "pruning finished jobs failed");
-        }
-        Ok(())
     }
 
     /// Stop: refuse new work, interrupt running jobs (they checkpoint), wait for the workers.
@@ -783,6 +611,10 @@ impl JobManager {
         for h in handles {
             let _ = h.join();
         }
+        self.hb_stop.store(true, Ordering::SeqCst);
+        if let Some(h) = lock(&self.heartbeat).take() {
+            let _ = h.join();
+        }
     }
 }
 
@@ -797,210 +629,5 @@ pub enum FieldsError {
     Store(StoreError),
 }
 
-/// A result.json for a job that ended without a simulation to ask (cancelled while queued,
-/// setup failure, solver panic).
-fn synthetic_result(
-    job: &JobRecord,
-    status: mlemp_core::Status,
-    reason: Option<mlemp_core::Reason>,
-    message: &str,
-) -> RunResult {
-    RunResult {
-        status,
-        reason,
-        stopped_by: None,
-        message: message.into(),
-        steps: job.progress.step,
-        t: job.progress.t,
-        wall_s: 0.0,
-        cpu_s: None,
-        version: VERSION.into(),
-        last: job.last,
-        probes: BTreeMap::new(),
-        metrics: BTreeMap::new(),
-    }
-}
-
-/// The final record of a job from its result.
-fn job_done(job: &JobRecord, result: &RunResult, status: JobStatus) -> JobRecord {
-    let mut j = job.clone();
-    j.status = status;
-    j.reason = result.reason.map(JobReason::from);
-    j.stopped_by = result.stopped_by;
-    j.message = Some(result.message.clone());
-    j.finished_ms = Some(now_ms());
-    j.progress.step = result.steps;
-    j.progress.t = result.t;
-    if j.progress.t_end > 0.0 {
-        j.progress.fraction = (result.t / j.progress.t_end).clamp(0.0, 1.0);
-    }
-    j.last = result.last.or(j.last);
-    j.cancel_requested = false;
-    j
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::store::RedbStore;
-    use mlemp_core::{Monitor, Simulation};
-
-    fn scene(n: usize, t_end: f64) -> Scene {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../cases/cavity-re100.json"
-        ))
-        .unwrap();
-        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        v["grid"] = serde_json::json!({"nx": n, "ny": n});
-        v["stop"]["t_end"] = serde_json::json!(t_end);
-        v["stop"]["steady_tol"] = serde_json::Value::Null;
-        v["output"].as_object_mut().unwrap().remove("average_over");
-        Scene::from_value(&v).unwrap()
-    }
-
-    fn manager(dir: &std::path::Path, panic_after_step: Option<u64>) -> Arc<JobManager> {
-        let store: Arc<dyn Store> = Arc::new(RedbStore::open(dir).unwrap());
-        let cfg = JobConfig {
-            workers: 1,
-            threads: 2,
-            max_queue: 8,
-            checkpoint_every: 0,
-            panic_after_step,
-            keep_finished: None,
-        };
-        JobManager::open(store, cfg).unwrap()
-    }
-
-    fn wait_final(m: &JobManager, id: &str) -> JobRecord {
-        let t0 = Instant::now();
-        loop {
-            let j = m.get(id).unwrap().unwrap();
-            if j.status.is_final() {
-                return j;
-            }
-            assert!(t0.elapsed().as_secs() < 60, "{id} never finished");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-
-    #[test]
-    fn solver_panic_fails_the_job_with_internal_and_the_workers_live_on() {
-        let dir = tempfile::tempdir().unwrap();
-        let m = manager(dir.path(), Some(3));
-        let s = scene(8, 1.0);
-        let (a, _) = m.submit(&s, b"a", None).unwrap();
-        let (b, _) = m.submit(&s, b"b", None).unwrap();
-        for id in [&a.id, &b.id] {
-            let j = wait_final(&m, id);
-            assert_eq!(
-                (j.status, j.reason),
-                (JobStatus::Failed, Some(JobReason::Internal))
-            );
-            assert!(j.message.unwrap().contains("panicked"));
-            let result: serde_json::Value =
-                serde_json::from_slice(&m.store.get_file(id, "result.json").unwrap().unwrap())
-                    .unwrap();
-            assert_eq!(result["reason"], "internal");
-        }
-        m.shutdown();
-    }
-
-    #[test]
-    fn scene_and_checkpoint_round_trip_through_the_store_bit_for_bit() {
-        struct StopAt(u64, Option<mlemp_core::Checkpoint>);
-        impl Monitor for StopAt {
-            fn cancelled(&mut self) -> bool {
-                self.1.is_some()
-            }
-            fn after_step(&mut self, sim: &Simulation) {
-                if sim.clock().iteration == self.0 {
-                    self.1 = Some(sim.checkpoint());
-                }
-            }
-        }
-        let dir = tempfile::tempdir().unwrap();
-        let store = RedbStore::open(dir.path()).unwrap();
-        let mut sc = scene(16, 1e3);
-        sc.stop.max_steps = 40;
-        // the scene survives the store exactly
-        let back: Scene = from_msgpack(&to_msgpack(&sc).unwrap()).unwrap();
-        assert_eq!(back, sc);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut cont = Simulation::new(&sc).unwrap();
-            cont.run(&mut mlemp_core::NoMonitor);
-            let mut first = Simulation::new(&sc).unwrap();
-            let mut stop = StopAt(20, None);
-            first.run(&mut stop);
-            let cp = stop.1.unwrap();
-            let records = vec![Diagnostics::default(); 3];
-            let job = JobRecord {
-                id: "j1".into(),
-                name: "t".into(),
-                status: JobStatus::Running,
-                reason: None,
-                stopped_by: None,
-                message: None,
-                created_ms: 0,
-                started_ms: None,
-                finished_ms: None,
-                progress: Progress::default(),
-                last: None,
-                cancel_requested: false,
-                restarts: 0,
-                restart: None,
-                idempotency_key: None,
-                run_start_step: 0,
-                run_start_fraction: 0.0,
-                checkpoint_progress: None,
-                damaged: false,
-            };
-            store
-                .put_checkpoint(
-                    &job,
-                    &to_msgpack(&CheckpointRef { checkpoint: &cp }).unwrap(),
-                    Some(crate::store::RecordBatch {
-                        first: 0,
-                        bytes: &to_msgpack(&records).unwrap(),
-                    }),
-                )
-                .unwrap();
-            let stored: StoredCheckpoint =
-                from_msgpack(&store.get_checkpoint("j1").unwrap().unwrap()).unwrap();
-            // byte-equal re-encoding (PartialEq would fail on a NaN diagnostics entry)
-            assert_eq!(
-                to_msgpack(&stored.checkpoint).unwrap(),
-                to_msgpack(&cp).unwrap()
-            );
-            let batches = store.get_records("j1").unwrap();
-            assert_eq!(batches.len(), 1);
-            let back: Vec<Diagnostics> = from_msgpack(&batches[0].1).unwrap();
-            assert_eq!(back.len(), 3);
-            let mut resumed = Simulation::restore(&stored.checkpoint).unwrap();
-            resumed.run(&mut mlemp_core::NoMonitor);
-            assert_eq!(resumed.clock().iteration, 40);
-            let (a, b) = (cont.checkpoint(), resumed.checkpoint());
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&a.u), bits(&b.u));
-            assert_eq!(bits(&a.v), bits(&b.v));
-            assert_eq!(bits(&a.p), bits(&b.p));
-            assert_eq!(bits(&a.particles.x), bits(&b.particles.x));
-            assert_eq!(bits(&a.particles.u), bits(&b.particles.u));
-            assert_eq!(a.clock, b.clock);
-            assert_eq!(
-                mlemp_core::output::fields_json(&cont.output_fields()),
-                mlemp_core::output::fields_json(&resumed.output_fields())
-            );
-        });
-    }
-
-    #[test]
-    fn fnv1a_is_stable() {
-        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
-    }
-}
+mod tests;

@@ -3,10 +3,10 @@
 //! lives on). The [`JobMonitor`] streams records, answers cancellation between steps, takes
 //! snapshots on request and writes a checkpoint every K steps.
 
-use super::{
-    CheckpointRef, JobManager, Live, Snapshot, StoredCheckpoint, from_msgpack, job_done, lock, msg,
-    synthetic_result, to_msgpack,
-};
+use super::codec::{CheckpointRef, StoredCheckpoint, from_msgpack, to_msgpack};
+use super::finish::{job_done, synthetic_result};
+use super::live::{Live, Snapshot, msg};
+use super::{JobManager, lock};
 use crate::jobs::model::{Event, JobStatus, Progress};
 use crate::time::now_ms;
 use mlemp_core::{Diagnostics, Monitor, Reason, RunResult, Scene, SetupError, Simulation, Status};
@@ -296,6 +296,10 @@ fn run_job(
                 }),
             )?;
             lock(&mgr.inner).live.remove(&live.id);
+            if let Some(q) = mgr.store.shared() {
+                // another worker may take it over at once
+                q.release(&live.id)?;
+            }
             tracing::info!(
                 step = job.progress.step,
                 "job interrupted by shutdown: checkpoint written"

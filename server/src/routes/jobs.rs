@@ -13,9 +13,10 @@ use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use futures_util::StreamExt;
+use mlemp_api::JobPage;
 use mlemp_core::Scene;
-use serde::{Deserialize, Serialize};
-use utoipa::{IntoParams, ToSchema};
+use serde::Deserialize;
+use utoipa::IntoParams;
 
 /// Scene size limits of this server (422 `scene_too_large` beyond them).
 fn check_limits(state: &AppState, scene: &Scene) -> Vec<FieldError> {
@@ -243,15 +244,6 @@ pub struct ListQuery {
     pub limit: Option<usize>,
     /// Continue after this job id (from `next`).
     pub cursor: Option<String>,
-}
-
-/// A page of jobs, newest first.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct JobPage {
-    /// The jobs on this page.
-    pub jobs: Vec<Job>,
-    /// URL of the next page, if any.
-    pub next: Option<String>,
 }
 
 /// List jobs, newest first.

@@ -12,6 +12,7 @@ use axum::extract::{Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
+use mlemp_api::FileList;
 use mlemp_core::fields::FIELD_NAMES;
 use mlemp_core::particles::Particles;
 use mlemp_core::{Fields, format, output};
@@ -458,13 +459,6 @@ pub async fn probes(
         None,
         serde_json::to_vec(&probes).map_err(ApiError::internal)?,
     ))
-}
-
-/// The run directory of a finished job.
-#[derive(Debug, serde::Serialize, utoipa::ToSchema)]
-pub struct FileList {
-    /// File names (`output::RUN_FILES` that exist for this job), each at `{links.files}/{name}`.
-    pub files: Vec<String>,
 }
 
 /// List the run-directory files of a finished job.

@@ -1,5 +1,6 @@
-//! Durable job storage behind the [`Store`] trait (the embedded redb store is the default; a
-//! networked store can be added as another implementation).
+//! Durable job storage behind the [`Store`] trait: the embedded redb store (the default, one
+//! process) and the PostgreSQL store (`--store postgres://...`, feature `postgres`), which also
+//! holds the queue that many API nodes and workers share ([`SharedQueue`]).
 //!
 //! Owns: job records (JSON), submitted scenes and checkpoints (MessagePack, bit-exact floats),
 //! the diagnostics records of running jobs (appended in batches at each checkpoint), the
@@ -8,10 +9,16 @@
 //! [`StoreError::Corrupt`], never wrong bytes. Knows nothing about HTTP or the job runtime.
 
 mod checksum;
+#[cfg(feature = "postgres")]
+mod pg_store;
 mod redb_store;
 
 pub use checksum::{Sealed, sha256_hex};
+#[cfg(feature = "postgres")]
+pub use pg_store::{PgStore, SCHEMA_VERSION};
 pub use redb_store::RedbStore;
+
+use std::time::Duration;
 
 use crate::record::JobRecord;
 
@@ -94,4 +101,51 @@ pub trait Store: Send + Sync + 'static {
     /// Payload bytes handed to the store since it was opened (what the writes cost; for
     /// tests and the bench).
     fn bytes_written(&self) -> u64;
+    /// The queue this store shares with other processes, if it is a shared store (None: the
+    /// queue lives in this process, as with redb).
+    fn shared(&self) -> Option<&dyn SharedQueue> {
+        None
+    }
+}
+
+/// A job as claimed from a shared queue.
+#[derive(Debug, Clone)]
+pub struct Claim {
+    /// The job record as stored (status `queued`, or `running` when a lease expired).
+    pub job: JobRecord,
+    /// Claims of this job so far, this one included.
+    pub attempts: u32,
+    /// Cancellation was requested (from any node).
+    pub cancel_requested: bool,
+}
+
+/// The lease of a job this node holds, after a heartbeat.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LeaseState {
+    /// The job.
+    pub id: String,
+    /// Cancellation was requested (from any node).
+    pub cancel_requested: bool,
+}
+
+/// The queue of a store shared by many processes (API nodes and workers on any machines).
+/// A worker claims a job with a lease and renews it by heartbeat; a job whose lease expires is
+/// claimable again and resumes from its last checkpoint. Writes of a job's checkpoint and
+/// final result are refused unless this node holds its lease.
+pub trait SharedQueue: Send + Sync {
+    /// This node's name in `lease_owner`.
+    fn node_id(&self) -> &str;
+    /// Claim the oldest claimable job (queued, or running with an expired lease) for `lease`.
+    fn claim(&self, lease: Duration) -> StoreResult<Option<Claim>>;
+    /// Renew the leases of `ids` held by this node for `lease`; the ones still held.
+    fn heartbeat(&self, ids: &[String], lease: Duration) -> StoreResult<Vec<LeaseState>>;
+    /// Give up the lease of a job (graceful shutdown): another worker may take it at once.
+    fn release(&self, id: &str) -> StoreResult<()>;
+    /// Ask for a job to be cancelled (the worker holding it sees it at its next heartbeat);
+    /// false when there is no such unfinished job.
+    fn request_cancel(&self, id: &str) -> StoreResult<bool>;
+    /// Jobs waiting for a worker.
+    fn queued_count(&self) -> StoreResult<usize>;
+    /// Round trip to the database.
+    fn ping(&self) -> StoreResult<()>;
 }

@@ -1,0 +1,168 @@
+//! Unit tests of the job runtime: solver panics fail the job, scenes and checkpoints survive
+//! the store bit for bit, the idempotency hash is stable.
+
+use super::codec::{CheckpointRef, StoredCheckpoint};
+use super::*;
+use crate::record::JobReason;
+use crate::store::RedbStore;
+use mlemp_core::Diagnostics;
+use mlemp_core::{Monitor, Simulation};
+use std::time::Instant;
+
+fn scene(n: usize, t_end: f64) -> Scene {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../cases/cavity-re100.json"
+    ))
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["grid"] = serde_json::json!({"nx": n, "ny": n});
+    v["stop"]["t_end"] = serde_json::json!(t_end);
+    v["stop"]["steady_tol"] = serde_json::Value::Null;
+    v["output"].as_object_mut().unwrap().remove("average_over");
+    Scene::from_value(&v).unwrap()
+}
+
+fn manager(dir: &std::path::Path, panic_after_step: Option<u64>) -> Arc<JobManager> {
+    let store: Arc<dyn Store> = Arc::new(RedbStore::open(dir).unwrap());
+    let cfg = JobConfig {
+        workers: 1,
+        threads: 2,
+        max_queue: 8,
+        checkpoint_every: 0,
+        panic_after_step,
+        keep_finished: None,
+    };
+    JobManager::open(store, cfg).unwrap()
+}
+
+fn wait_final(m: &JobManager, id: &str) -> JobRecord {
+    let t0 = Instant::now();
+    loop {
+        let j = m.get(id).unwrap().unwrap();
+        if j.status.is_final() {
+            return j;
+        }
+        assert!(t0.elapsed().as_secs() < 60, "{id} never finished");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn solver_panic_fails_the_job_with_internal_and_the_workers_live_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manager(dir.path(), Some(3));
+    let s = scene(8, 1.0);
+    let (a, _) = m.submit(&s, b"a", None).unwrap();
+    let (b, _) = m.submit(&s, b"b", None).unwrap();
+    for id in [&a.id, &b.id] {
+        let j = wait_final(&m, id);
+        assert_eq!(
+            (j.status, j.reason),
+            (JobStatus::Failed, Some(JobReason::Internal))
+        );
+        assert!(j.message.unwrap().contains("panicked"));
+        let result: serde_json::Value =
+            serde_json::from_slice(&m.store.get_file(id, "result.json").unwrap().unwrap()).unwrap();
+        assert_eq!(result["reason"], "internal");
+    }
+    m.shutdown();
+}
+
+#[test]
+fn scene_and_checkpoint_round_trip_through_the_store_bit_for_bit() {
+    struct StopAt(u64, Option<mlemp_core::Checkpoint>);
+    impl Monitor for StopAt {
+        fn cancelled(&mut self) -> bool {
+            self.1.is_some()
+        }
+        fn after_step(&mut self, sim: &Simulation) {
+            if sim.clock().iteration == self.0 {
+                self.1 = Some(sim.checkpoint());
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let store = RedbStore::open(dir.path()).unwrap();
+    let mut sc = scene(16, 1e3);
+    sc.stop.max_steps = 40;
+    // the scene survives the store exactly
+    let back: Scene = from_msgpack(&to_msgpack(&sc).unwrap()).unwrap();
+    assert_eq!(back, sc);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut cont = Simulation::new(&sc).unwrap();
+        cont.run(&mut mlemp_core::NoMonitor);
+        let mut first = Simulation::new(&sc).unwrap();
+        let mut stop = StopAt(20, None);
+        first.run(&mut stop);
+        let cp = stop.1.unwrap();
+        let records = vec![Diagnostics::default(); 3];
+        let job = JobRecord {
+            id: "j1".into(),
+            name: "t".into(),
+            status: JobStatus::Running,
+            reason: None,
+            stopped_by: None,
+            message: None,
+            created_ms: 0,
+            started_ms: None,
+            finished_ms: None,
+            progress: Progress::default(),
+            last: None,
+            cancel_requested: false,
+            restarts: 0,
+            restart: None,
+            idempotency_key: None,
+            run_start_step: 0,
+            run_start_fraction: 0.0,
+            checkpoint_progress: None,
+            damaged: false,
+        };
+        store
+            .put_checkpoint(
+                &job,
+                &to_msgpack(&CheckpointRef { checkpoint: &cp }).unwrap(),
+                Some(crate::store::RecordBatch {
+                    first: 0,
+                    bytes: &to_msgpack(&records).unwrap(),
+                }),
+            )
+            .unwrap();
+        let stored: StoredCheckpoint =
+            from_msgpack(&store.get_checkpoint("j1").unwrap().unwrap()).unwrap();
+        // byte-equal re-encoding (PartialEq would fail on a NaN diagnostics entry)
+        assert_eq!(
+            to_msgpack(&stored.checkpoint).unwrap(),
+            to_msgpack(&cp).unwrap()
+        );
+        let batches = store.get_records("j1").unwrap();
+        assert_eq!(batches.len(), 1);
+        let back: Vec<Diagnostics> = from_msgpack(&batches[0].1).unwrap();
+        assert_eq!(back.len(), 3);
+        let mut resumed = Simulation::restore(&stored.checkpoint).unwrap();
+        resumed.run(&mut mlemp_core::NoMonitor);
+        assert_eq!(resumed.clock().iteration, 40);
+        let (a, b) = (cont.checkpoint(), resumed.checkpoint());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.u), bits(&b.u));
+        assert_eq!(bits(&a.v), bits(&b.v));
+        assert_eq!(bits(&a.p), bits(&b.p));
+        assert_eq!(bits(&a.particles.x), bits(&b.particles.x));
+        assert_eq!(bits(&a.particles.u), bits(&b.particles.u));
+        assert_eq!(a.clock, b.clock);
+        assert_eq!(
+            mlemp_core::output::fields_json(&cont.output_fields()),
+            mlemp_core::output::fields_json(&resumed.output_fields())
+        );
+    });
+}
+
+#[test]
+fn fnv1a_is_stable() {
+    assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+    assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+}
