@@ -1,6 +1,8 @@
 //! Helpers for the end-to-end tests in `tests/tests/`: start a server on 127.0.0.1:0 with its
 //! own data directory, small scenes, a local in-process reference run, and a websocket reader.
 
+pub mod postgres;
+
 use futures_util::StreamExt;
 use mlemp_core::{Diagnostics, Monitor, Scene, Simulation};
 use serde_json::{Value, json};

@@ -26,7 +26,18 @@ pub const PG_USER: &str = "postgres";
 pub fn psql(db: &str, sql: &str) -> String {
     let out = Command::new("psql")
         .args(["-h", PG_HOST, "-p", &PG_PORT.to_string(), "-U", PG_USER])
-        .args(["-d", db, "-v", "ON_ERROR_STOP=1", "-X", "-q", "-A", "-t", "-c", sql])
+        .args([
+            "-d",
+            db,
+            "-v",
+            "ON_ERROR_STOP=1",
+            "-X",
+            "-q",
+            "-A",
+            "-t",
+            "-c",
+            sql,
+        ])
         .output()
         .unwrap_or_else(|e| panic!("psql not runnable ({e}): the PostgreSQL tests need psql"));
     assert!(
@@ -68,7 +79,10 @@ impl Drop for TestDb {
         let _ = Command::new("psql")
             .args(["-h", PG_HOST, "-p", &PG_PORT.to_string(), "-U", PG_USER])
             .args(["-d", "postgres", "-X", "-q", "-c"])
-            .arg(format!("DROP DATABASE IF EXISTS {} WITH (FORCE)", self.name))
+            .arg(format!(
+                "DROP DATABASE IF EXISTS {} WITH (FORCE)",
+                self.name
+            ))
             .output();
     }
 }
@@ -116,8 +130,14 @@ impl Proc {
             .expect("spawn mlemp-server");
         let lines = Arc::new(Mutex::new(Vec::new()));
         for stream in [
-            child.stdout.take().map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
-            child.stderr.take().map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+            child
+                .stdout
+                .take()
+                .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+            child
+                .stderr
+                .take()
+                .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
         ]
         .into_iter()
         .flatten()
