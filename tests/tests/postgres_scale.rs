@@ -163,7 +163,7 @@ async fn killed_worker_is_taken_over_from_its_checkpoint_bit_for_bit() {
     let extra = ["--lease-ms", "1500", "--checkpoint-every", "10"];
     let a = Proc::api_node("api-a", &db.url, 0, &[]);
     let mut w1 = Proc::worker("worker-1", &db.url, THREADS, &extra);
-    let scene = cavity(24, 3.0);
+    let scene = cavity(32, 4.0);
     let id = submit(&http, &a, &scene).await;
     // worker 1 claims it and writes a checkpoint
     let t0 = Instant::now();
