@@ -99,7 +99,7 @@ fn rbf_mq_with_an_outflow_is_refused_with_the_table_pointer() {
 #[test]
 fn every_rule_of_the_tables_has_a_scene_that_triggers_it() {
     let rules: Vec<&compat::Rule> = compat::RULES.iter().chain(magnitude::RULES).collect();
-    assert_eq!(rules.len(), 18 + 14);
+    assert_eq!(rules.len(), 21 + 14);
     for r in rules {
         let errs: Vec<SceneError> = Scene::from_json(r.example).unwrap_err();
         assert!(
@@ -138,14 +138,9 @@ fn topologies() -> Vec<(&'static str, Scene)> {
         to: None,
     };
     open.boundaries.right = Boundary::Outflow;
-    let block = Solid {
-        x0: 0.0,
-        y0: 0.0,
-        x1: 0.25,
-        y1: 0.25,
-    };
+    let block = Solid::rectangle(0.0, 0.0, 0.25, 0.25);
     let mut solid = base.clone();
-    solid.solids.push(block);
+    solid.solids.push(block.clone());
     let mut step = open.clone();
     step.solids.push(block);
     vec![
@@ -228,7 +223,7 @@ fn every_shipped_case_validates_and_sets_up() {
         Simulation::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 18);
+    assert_eq!(n, 19);
 }
 
 #[test]

@@ -69,6 +69,7 @@ pub enum Shape {
 
 /// The `shape` key of a solid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ShapeKind {
     /// `x0, y0, x1, y1` (the default when `shape` is absent).
@@ -82,6 +83,7 @@ pub enum ShapeKind {
 /// The wire form of a [`Shape`]: every key of every kind, checked against `shape` on
 /// conversion so that a key of another kind is refused by name.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ShapeRepr {
     /// Kind of solid. Default: `rectangle`.
@@ -101,12 +103,14 @@ pub struct ShapeRepr {
     pub y1: Option<f64>,
     /// Circle centre `[x, y]`, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<[f64; 2]>))]
     pub centre: Option<Point>,
     /// Circle radius, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Polygon vertices, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<Vec<Vec<f64>>>))]
     pub vertices: Option<Vec<Point>>,
 }
 

@@ -55,6 +55,20 @@ pub struct Diagnostics {
     /// particle-side mass balance.
     #[serde(default)]
     pub particle_volume: f64,
+    /// Force of the fluid on the solids along x (sum over the solids), M L/T^2 per unit depth
+    /// ([`crate::output::forces`]; null without solid cells).
+    #[serde(default)]
+    pub drag: Option<f64>,
+    /// Force of the fluid on the solids along y (sum over the solids), M L/T^2 per unit depth
+    /// (null without solid cells).
+    #[serde(default)]
+    pub lift: Option<f64>,
+    /// Drag coefficient `2 drag / (rho U^2 L)` with `output.forces` (null without).
+    #[serde(default)]
+    pub cd: Option<f64>,
+    /// Lift coefficient `2 lift / (rho U^2 L)` with `output.forces` (null without).
+    #[serde(default)]
+    pub cl: Option<f64>,
 }
 
 /// Read a number, or `null` as NaN (serde_json writes non-finite floats as null).
@@ -64,7 +78,7 @@ fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 
 impl Diagnostics {
     /// CSV header line (no newline).
-    pub const CSV_HEADER: &'static str = "step,t,dt,kinetic_energy,div_grid_max,div_particle_max,steady_residual,cfl,particles,empty_cells,eps_fallback_fraction,ms_viscous,ms_p2g,ms_pressure,ms_g2p,ms_particles,flux_in,flux_out,particle_volume";
+    pub const CSV_HEADER: &'static str = "step,t,dt,kinetic_energy,div_grid_max,div_particle_max,steady_residual,cfl,particles,empty_cells,eps_fallback_fraction,ms_viscous,ms_p2g,ms_pressure,ms_g2p,ms_particles,flux_in,flux_out,particle_volume,drag,lift,cd,cl";
 
     /// This record as one CSV line (no newline); a missing eps fraction is an empty cell.
     pub fn csv_row(&self) -> String {
@@ -74,7 +88,7 @@ impl Diagnostics {
             .unwrap_or_default();
         let opt = |x: Option<f64>| x.map(|f| format!("{f}")).unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{},{}",
             self.step,
             self.t,
             self.dt,
@@ -93,7 +107,11 @@ impl Diagnostics {
             self.ms_particles,
             opt(self.flux_in),
             opt(self.flux_out),
-            self.particle_volume
+            self.particle_volume,
+            opt(self.drag),
+            opt(self.lift),
+            opt(self.cd),
+            opt(self.cl)
         )
     }
 }

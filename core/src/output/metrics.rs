@@ -13,11 +13,18 @@
 //!   bottom-row velocity (the sign of the wall shear) behind the step, measured from the step
 //!   face in step heights, linear interpolation between cell centres (sub-cell).
 //!
+//! - `dfg_cylinder` (2D-1): `cd`, `cl`, `delta_p` against Schäfer & Turek's benchmark
+//!   ([`dfg_metrics`]); with `output.forces`, every reference also gets `drag_solid_{k}`,
+//!   `lift_solid_{k}` (the force on each solid, M L/T^2 per unit depth).
+//!
 //! Owns: these metric definitions (all of them: the run controller only gathers them). Must not
 //! depend on the step or the run controller.
 
+use crate::geometry::shape::Union;
 use crate::grid::{MacGrid, inflow_speed};
 use crate::output::fields::{CentreSampler, FieldSet, Fields};
+use crate::output::forces::{coefficient, staircase_forces};
+use crate::output::points::sample_near_solids;
 use crate::reference;
 use crate::scene::{Boundary, InflowProfile, Reference, Scene, Side};
 use std::collections::BTreeMap;
@@ -169,7 +176,7 @@ pub fn step_geometry(scene: &Scene) -> Option<(f64, f64)> {
         _ => None,
     };
     crate::geometry::step::step_geometry(
-        scene.solids.iter().map(|s| [s.x0, s.y0, s.x1, s.y1]),
+        scene.solids.iter().filter_map(|s| s.as_rectangle()),
         scene.domain.height,
         left_from,
     )
@@ -273,9 +280,64 @@ pub fn reference_metrics(
                     max / scale.max(f64::MIN_POSITIVE),
                 );
             }
+            Reference::DfgCylinder { .. } => m.extend(dfg_metrics(scene, grid, fs, suffix)),
             _ => m.extend(open_metrics(scene, grid, fs, suffix)),
         }
     }
+    if scene.output.forces.is_some() {
+        let fs = if out.averaged {
+            &out.fields
+        } else {
+            &inst.fields
+        };
+        for (k, f) in fs_forces(scene, grid, fs).iter().enumerate() {
+            m.insert(format!("drag_solid_{k}"), f[0]);
+            m.insert(format!("lift_solid_{k}"), f[1]);
+        }
+    }
+    m
+}
+
+/// Per-solid forces of the cell-centred fields `fs` ([`crate::output::forces`]).
+fn fs_forces(scene: &Scene, grid: &MacGrid, fs: &FieldSet) -> Vec<[f64; 2]> {
+    staircase_forces(grid, scene.fluid.viscosity, |c| [fs.u[c], fs.v[c], fs.p[c]])
+}
+
+/// The DFG cylinder metrics (case 2D-1): `cd`, `cl` of the summed forces with
+/// `output.forces`, and `delta_p` = p(0.15, 0.2) - p(0.25, 0.2) (points on the cylinder,
+/// evaluated by [`crate::output::points`]), each with `_ref` (the high-accuracy value of
+/// `reference/data/cylinder_dfg.csv`) and `_rel_err` = (value - ref) / ref.
+pub fn dfg_metrics(
+    scene: &Scene,
+    grid: &MacGrid,
+    fs: &FieldSet,
+    suffix: &str,
+) -> Vec<(String, f64)> {
+    let r = reference::dfg::dfg_2d1();
+    let mut m = Vec::new();
+    let mut put = |name: &str, x: f64, q: reference::dfg::Quantity| {
+        if !x.is_finite() {
+            return;
+        }
+        m.push((format!("{name}{suffix}"), x));
+        if let Some(v) = q.reference() {
+            m.push((format!("{name}_ref{suffix}"), v));
+            m.push((format!("{name}_rel_err{suffix}"), (x - v) / v));
+        }
+    };
+    if let Some(fr) = scene.output.forces {
+        let (fx, fy) = fs_forces(scene, grid, fs)
+            .iter()
+            .fold((0.0, 0.0), |(a, b), f| (a + f[0], b + f[1]));
+        let rho = scene.fluid.density;
+        put("cd", coefficient(fx, rho, fr.velocity, fr.length), r.cd);
+        put("cl", coefficient(fy, rho, fr.velocity, fr.length), r.cl);
+    }
+    let solids = Union::new(scene.solids.iter().map(|s| s.shape.clone()).collect());
+    let sampler = CentreSampler::new(grid, fs);
+    let h = grid.dx.max(grid.dy);
+    let p = |x: [f64; 2]| sample_near_solids(&sampler, &solids, "p", x, h);
+    put("delta_p", p([0.15, 0.2]) - p([0.25, 0.2]), r.delta_p);
     m
 }
 

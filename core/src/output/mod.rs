@@ -1,13 +1,15 @@
 //! Everything a run reports, and nothing it computes: the per-step record ([`diagnostics`]),
-//! cell-centred fields and probes ([`fields`]), every error metric ([`metrics`]), result.json
+//! cell-centred fields and probes ([`fields`]), forces on the solids ([`forces`]), every error metric ([`metrics`]), result.json
 //! ([`result`]), the NumPy / VTK encodings ([`format`]) and the run directory
 //! ([`run_directory`]). Depends on the scene, grid and particles; never on the step or the run
 //! controller.
 
 pub mod diagnostics;
 pub mod fields;
+pub mod forces;
 pub mod format;
 pub mod metrics;
+pub mod points;
 pub mod result;
 pub mod run_directory;
 

@@ -6,7 +6,7 @@
 //! always sets up. The fields' own ranges are in `validate`; the physical magnitudes in
 //! [`super::magnitude`].
 
-use super::{Boundary, P2gScheme, PressureSplit, Reference, Scene, Side};
+use super::{Boundary, P2gScheme, PressureSplit, Reference, Scene, Side, SolidsMethod};
 use super::{G2pScheme, TransferScheme, ViscousScheme, Vortex};
 
 /// One rule of the gate: the field an error names, what the rule requires, and a scene that
@@ -261,7 +261,7 @@ pub const RULES: &[Rule] = &[
                 s.output.reference,
                 Some(Reference::BackwardFacingStep { .. })
             ) && crate::geometry::step::step_geometry(
-                s.solids.iter().map(|b| [b.x0, b.y0, b.x1, b.y1]),
+                s.solids.iter().filter_map(|b| b.as_rectangle()),
                 s.domain.height,
                 match &s.boundaries.left {
                     Boundary::Inflow { from, .. } => *from,
@@ -271,6 +271,40 @@ pub const RULES: &[Rule] = &[
             .is_none()
         },
         example: r#"{"output": {"reference": {"kind": "backward_facing_step"}}}"#,
+    },
+    Rule {
+        id: "cut_cells_not_built",
+        pointer: "/solids_method",
+        message: "`cut` (face fluid fractions in the projection, docs/design/cut-cells.md) is \
+                  not built yet; use `staircase`",
+        broken: |s| s.solids_method == SolidsMethod::Cut,
+        example: r#"{"solids_method": "cut"}"#,
+    },
+    Rule {
+        id: "dfg_cylinder_steady_only",
+        pointer: "/output/reference/case",
+        message: "the DFG 2D-2 metrics (Strouhal number, force extrema over a period) are not \
+                  built yet; `2d1` (steady) is",
+        broken: |s| {
+            matches!(
+                s.output.reference,
+                Some(Reference::DfgCylinder {
+                    case: super::DfgCase::Periodic
+                })
+            )
+        },
+        example: r#"{"output": {"reference": {"kind": "dfg_cylinder", "case": "2d2"}}}"#,
+    },
+    Rule {
+        id: "dfg_cylinder_forces",
+        pointer: "/output/forces",
+        message: "the DFG cylinder reference reports cd and cl: it needs `output.forces` \
+                  (`length`: the diameter, `velocity`: the mean inflow speed)",
+        broken: |s| {
+            matches!(s.output.reference, Some(Reference::DfgCylinder { .. }))
+                && s.output.forces.is_none()
+        },
+        example: r#"{"output": {"reference": {"kind": "dfg_cylinder", "case": "2d1"}}}"#,
     },
     Rule {
         id: "fluid_left",

@@ -85,7 +85,11 @@ fn vortex_sane(s: &Scene) -> bool {
         Some(Vortex::TaylorGreen {
             amplitude,
             half_waves,
-        }) => amplitude.is_finite() && amplitude.abs() <= MAX_SPEED && half_waves.iter().all(|&k| k >= 1),
+        }) => {
+            amplitude.is_finite()
+                && amplitude.abs() <= MAX_SPEED
+                && half_waves.iter().all(|&k| k >= 1)
+        }
     }
 }
 

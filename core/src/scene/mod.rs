@@ -38,12 +38,12 @@ mod validate;
 pub use boundary::{Boundaries, Boundary, InflowProfile, Side};
 pub use compat::Rule;
 pub use discretisation::{GridSpec, ParticleSpec};
-pub use domain::{Domain, Solid};
+pub use domain::{Domain, Solid, SolidsMethod};
 pub use error::SceneError;
 pub(crate) use error::err;
 pub use fluid::Fluid;
 pub use initial::{Initial, Vortex};
-pub use output::{Output, Probe, Reference};
+pub use output::{DfgCase, Forces, Output, Probe, Reference};
 pub use overrides::apply_override;
 pub use schemes::{
     EPS_SERIES_RADIUS, EpsSpec, G2pScheme, P2gScheme, PressureSplit, Schemes, TransferScheme,
@@ -71,8 +71,15 @@ pub struct Scene {
     pub description: String,
     /// The rectangular domain `[0, width] x [0, height]`.
     pub domain: Domain,
-    /// Rectangles blocked out of the domain (cells whose centre lies inside are solid). Default: none.
+    /// Solids blocked out of the domain: rectangles, circles, polygons (union by listing
+    /// several). Default: none.
+    #[cfg_attr(
+        feature = "utoipa",
+        schema(value_type = Vec<crate::geometry::shape::ShapeRepr>)
+    )]
     pub solids: Vec<Solid>,
+    /// How the solids enter the numerics. Default: `staircase`.
+    pub solids_method: SolidsMethod,
     /// Fluid properties.
     pub fluid: Fluid,
     /// Body force per unit mass `[fx, fy]`, L/T^2. Default: `[0, 0]`.
@@ -102,6 +109,7 @@ impl Default for Scene {
             description: String::new(),
             domain: Domain::default(),
             solids: Vec::new(),
+            solids_method: SolidsMethod::default(),
             fluid: Fluid::default(),
             body_force: [0.0, 0.0],
             boundaries: Boundaries::default(),
@@ -130,14 +138,18 @@ impl Scene {
         )
     }
 
-    /// True when the centre of cell (i, j) lies inside a solid rectangle.
+    /// True when the centre of cell (i, j) lies strictly inside a solid (the staircase rule,
+    /// [`Solid::contains`]).
     pub fn cell_is_solid(&self, i: usize, j: usize) -> bool {
+        self.solid_at_cell(i, j).is_some()
+    }
+
+    /// The first solid (scene order) whose interior holds the centre of cell (i, j).
+    pub fn solid_at_cell(&self, i: usize, j: usize) -> Option<usize> {
         let (dx, dy) = self.cell_size();
         let x = (i as f64 + 0.5) * dx;
         let y = (j as f64 + 0.5) * dy;
-        self.solids
-            .iter()
-            .any(|s| x > s.x0 && x < s.x1 && y > s.y0 && y < s.y1)
+        self.solids.iter().position(|s| s.contains([x, y]))
     }
 
     /// True when some side is an inflow or an outflow.

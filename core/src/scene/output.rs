@@ -48,6 +48,36 @@ pub enum Reference {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         re: Option<f64>,
     },
+    /// DFG flow around a cylinder (Schäfer & Turek 1996): `cd`, `cl` (needs `output.forces`)
+    /// and `delta_p` = p(0.15, 0.2) - p(0.25, 0.2), each with `_ref` and `_rel_err` from
+    /// `reference/data/cylinder_dfg.csv`.
+    DfgCylinder {
+        /// `2d1` (Re 20, steady) or `2d2` (Re 100, periodic; not built yet).
+        case: DfgCase,
+    },
+}
+
+/// Reference length and velocity of the force coefficients `c = 2 F / (rho U^2 L)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct Forces {
+    /// Reference length L (e.g. the cylinder diameter), L (> 0).
+    pub length: f64,
+    /// Reference velocity U (e.g. the mean inflow speed), L/T (> 0).
+    pub velocity: f64,
+}
+
+/// The DFG benchmark case (Schäfer & Turek 1996).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
+pub enum DfgCase {
+    /// 2D-1: Re 20, steady.
+    #[serde(rename = "2d1")]
+    Steady,
+    /// 2D-2: Re 100, periodic (its metrics are not built yet).
+    #[serde(rename = "2d2")]
+    Periodic,
 }
 
 /// Output control.
@@ -64,6 +94,9 @@ pub struct Output {
     pub average_over: Option<f64>,
     /// Reference to compute error metrics against. Default: null.
     pub reference: Option<Reference>,
+    /// Reference length and velocity of the force coefficients `cd`, `cl` (diagnostics);
+    /// drag and lift are recorded whenever solids block cells. Default: null.
+    pub forces: Option<Forces>,
 }
 
 impl Default for Output {
@@ -73,6 +106,7 @@ impl Default for Output {
             probes: Vec::new(),
             average_over: None,
             reference: None,
+            forces: None,
         }
     }
 }

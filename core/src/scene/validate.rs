@@ -244,6 +244,18 @@ impl Scene {
             ));
         }
 
+        if let Some(f) = self.output.forces {
+            for (key, x) in [("length", f.length), ("velocity", f.velocity)] {
+                if !pos(x) {
+                    e.push(err(
+                        format!("/output/forces/{key}"),
+                        "must be a positive finite number",
+                        x,
+                    ));
+                }
+            }
+        }
+
         self.validate_boundaries(&mut e);
         self.validate_solids(&mut e);
         e.extend(compat::check(self));
@@ -296,22 +308,35 @@ impl Scene {
         }
     }
 
+    /// Each solid's shape rules (pointers `/solids/{k}/...`: a rectangle's edges, a circle's
+    /// radius, a polygon's vertex count, finiteness, zero area and self-intersection), then,
+    /// for a valid shape, that it lies inside the domain box (`/solids/{k}`). A grid with no
+    /// fluid cell left is the compatibility rule `fluid_left`.
     fn validate_solids(&self, e: &mut Vec<SceneError>) {
-        for (i, s) in self.solids.iter().enumerate() {
-            let ok = [s.x0, s.y0, s.x1, s.y1].iter().all(|v| v.is_finite())
-                && s.x0 < s.x1
-                && s.y0 < s.y1
-                && s.x0 >= 0.0
-                && s.y0 >= 0.0
-                && s.x1 <= self.domain.width
-                && s.y1 <= self.domain.height;
-            if !ok {
-                e.push(err(
-                    format!("/solids/{i}"),
-                    "a solid must satisfy x0 < x1, y0 < y1 and lie inside the domain",
-                    s,
-                ));
+        use crate::geometry::shape::{Aabb, Union, check_inside_domain, prefixed};
+        let domain = Aabb {
+            x0: 0.0,
+            y0: 0.0,
+            x1: self.domain.width,
+            y1: self.domain.height,
+        };
+        for (k, s) in self.solids.iter().enumerate() {
+            let own = s.shape.validate();
+            if !own.is_empty() {
+                e.extend(prefixed(&format!("/solids/{k}"), own));
+                continue;
             }
+            let one = Union::new(vec![s.shape.clone()]);
+            e.extend(prefixed(
+                &format!("/solids/{k}"),
+                check_inside_domain(&one, &domain)
+                    .into_iter()
+                    .map(|mut x| {
+                        x.pointer = String::new();
+                        x
+                    })
+                    .collect(),
+            ));
         }
     }
 }

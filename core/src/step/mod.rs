@@ -75,6 +75,8 @@ pub struct Params {
     pub t_end: f64,
     /// Characteristic velocity of the scene, L/T.
     pub u_ref: f64,
+    /// Reference length and velocity of the force coefficients (`output.forces`).
+    pub forces: Option<crate::scene::Forces>,
 }
 
 impl Params {
@@ -173,6 +175,7 @@ impl Stepper {
                 time: scene.time,
                 t_end: scene.stop.t_end,
                 u_ref,
+                forces: scene.output.forces,
             },
             ws: Workspace::new(grid),
         })

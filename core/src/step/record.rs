@@ -5,6 +5,7 @@
 use super::{Params, StepError, dt::max_particle_speed};
 use crate::model::Model;
 use crate::output::diagnostics::{Diagnostics, Reason};
+use crate::output::forces::{coefficient, forces_of_faces};
 use rayon::prelude::*;
 
 /// Wall-clock milliseconds per phase of one step.
@@ -73,8 +74,33 @@ pub fn record(m: &Model, pr: &Params, s: StepInfo, t: Timings) -> (Diagnostics, 
         flux_in: m.grid.is_open().then(|| m.grid.inflow_flux()),
         flux_out: m.grid.is_open().then(|| m.grid.outflow_flux(&m.u, &m.v)),
         particle_volume: m.particle_volume(),
+        drag: None,
+        lift: None,
+        cd: None,
+        cl: None,
     };
+    let d = with_forces(d, m, pr);
     (d, umax.max(grid_umax))
+}
+
+/// `d` with the drag and lift summed over the solids (when some solid blocks a cell) and
+/// their coefficients (with `output.forces`), from the end-of-step fields
+/// ([`crate::output::forces`]).
+fn with_forces(mut d: Diagnostics, m: &Model, pr: &Params) -> Diagnostics {
+    if m.grid.surface.is_empty() {
+        return d;
+    }
+    let per_solid = forces_of_faces(&m.grid, pr.rho * pr.nu, &m.u, &m.v, &m.p);
+    let (fx, fy) = per_solid
+        .iter()
+        .fold((0.0, 0.0), |(a, b), f| (a + f[0], b + f[1]));
+    d.drag = Some(fx);
+    d.lift = Some(fy);
+    if let Some(r) = pr.forces {
+        d.cd = Some(coefficient(fx, pr.rho, r.velocity, r.length));
+        d.cl = Some(coefficient(fy, pr.rho, r.velocity, r.length));
+    }
+    d
 }
 
 /// Fail the step as `diverged` when values are non-finite or exploding (speed `umax` above 100

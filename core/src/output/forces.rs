@@ -1,0 +1,156 @@
+//! Forces of the flow on the solids (drag along x, lift along y), per solid, and their
+//! coefficients `c = 2 F / (rho U^2 L)`.
+//!
+//! Method: the surface integral of the traction over the staircase faces
+//! ([`crate::grid::WallFace`]), `F = sum_faces L_f (-p_f n + mu (du_t/dn) t)`, n the unit
+//! normal out of the solid into the fluid, t the face's tangent. On each face:
+//! - `p_f` is the cell pressure extrapolated linearly along the normal to the face,
+//!   `1.5 p_1 - 0.5 p_2` (cells 1 and 2 the first two fluid cells; `p_1` when cell 2 is not
+//!   fluid): exact for a linear pressure field, so a body in a uniform pressure gradient gets
+//!   `-grad p` times its staircase area;
+//! - `du_t/dn = u_t,1 / (h / 2)`: the tangential velocity at the fluid cell centre over its
+//!   distance to the face. This is the wall flux of the viscous step itself (its no-slip
+//!   mirror ghost `-u_t,1` at distance h), so the viscous force is the momentum the step takes
+//!   from the fluid at the wall: in a steady channel the wall forces balance the body force on
+//!   the fluid exactly.
+//!
+//! Why the surface integral and not John (2004)'s volume form: the volume form is accurate in
+//! finite elements because it is the residual of the discrete equations that produced u and
+//! p; here advection is Lagrangian (on the particles), so the grid has no discrete convective
+//! term to take the residual of, and `d_t u` of the grid field carries particle noise. The
+//! surface form needs only the end-of-step grid fields, attributes forces per solid, and costs
+//! O(faces) per record (`docs/design/cut-cells.md` section 5). It is first order on a
+//! staircase (the staircase body is not the true body).
+//!
+//! Owns: the force integration. Must not depend on the step or the run controller.
+
+use crate::grid::MacGrid;
+
+/// Cell-centred velocity `[u, v]` of cell `c` from the face fields (the mean of its two
+/// faces per component, as [`crate::output::fields::cell_centred`] computes it), L/T.
+pub fn centre_velocity(grid: &MacGrid, u: &[f64], v: &[f64], c: usize) -> [f64; 2] {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let (i, j) = (c % nx, c / nx);
+    let ip = if grid.periodic_x() {
+        (i + 1) % nx
+    } else {
+        i + 1
+    };
+    let jp = if grid.periodic_y() {
+        (j + 1) % ny
+    } else {
+        j + 1
+    };
+    [
+        0.5 * (u[j * grid.nux + i] + u[j * grid.nux + ip]),
+        0.5 * (v[j * nx + i] + v[jp * nx + i]),
+    ]
+}
+
+/// Force of the fluid on each solid, `[F_x, F_y]` per solid in scene order, M L/T^2 per unit
+/// depth, from cell-centred values: `centre(c) = [u, v, p]` of fluid cell `c` (L/T, L/T,
+/// M/(L T^2)); `mu` the dynamic viscosity, M/T. Solids that block no cell get `[0, 0]`.
+pub fn staircase_forces(
+    grid: &MacGrid,
+    mu: f64,
+    centre: impl Fn(usize) -> [f64; 3],
+) -> Vec<[f64; 2]> {
+    let mut f = vec![[0.0; 2]; grid.n_solids];
+    for w in &grid.surface {
+        let [u1, v1, p1] = centre(w.fluid);
+        let p = match w.beyond {
+            Some(c2) => 1.5 * p1 - 0.5 * centre(c2)[2],
+            None => p1,
+        };
+        // tangential velocity (the solid is at rest) over the distance to the face
+        let shear = if w.normal[0] != 0.0 {
+            [0.0, mu * v1 / (0.5 * grid.dx)]
+        } else {
+            [mu * u1 / (0.5 * grid.dy), 0.0]
+        };
+        f[w.solid][0] += w.length * (-p * w.normal[0] + shear[0]);
+        f[w.solid][1] += w.length * (-p * w.normal[1] + shear[1]);
+    }
+    f
+}
+
+/// [`staircase_forces`] of the face fields `(u, v)` and cell pressure `p`.
+pub fn forces_of_faces(grid: &MacGrid, mu: f64, u: &[f64], v: &[f64], p: &[f64]) -> Vec<[f64; 2]> {
+    staircase_forces(grid, mu, |c| {
+        let [a, b] = centre_velocity(grid, u, v, c);
+        [a, b, p[c]]
+    })
+}
+
+/// The coefficient `2 F / (rho U^2 L)` of a force `F` (M L/T^2 per unit depth).
+pub fn coefficient(force: f64, rho: f64, velocity: f64, length: f64) -> f64 {
+    2.0 * force / (rho * velocity * velocity * length)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Boundary, Scene, Solid};
+
+    /// A periodic channel 1 x 1.25 on 16 x 20 cells whose walls are two solid blocks (two
+    /// rows each): fluid between y = 0.125 and y = 1.125.
+    fn channel() -> (Scene, MacGrid) {
+        let mut s = Scene::default();
+        s.domain.height = 1.25;
+        s.grid.nx = 16;
+        s.grid.ny = 20;
+        s.boundaries.left = Boundary::Periodic;
+        s.boundaries.right = Boundary::Periodic;
+        s.solids = vec![
+            Solid::rectangle(0.0, 0.0, 1.0, 0.125),
+            Solid::rectangle(0.0, 1.125, 1.0, 1.25),
+        ];
+        let g = MacGrid::from_scene(&s).unwrap();
+        (s, g)
+    }
+
+    #[test]
+    fn couette_shear_and_uniform_pressure_are_exact() {
+        // u = U (y - y0) / H above the lower block (at rest): wall shear mu U / H per length
+        let (_, g) = channel();
+        let (uw, h, mu) = (2.0, 1.0, 0.3);
+        let mut u = vec![0.0; g.n_u()];
+        for j in 0..g.ny {
+            let y = (j as f64 + 0.5) * g.dy;
+            for i in 0..g.nux {
+                u[j * g.nux + i] = uw * (y - 0.125) / h;
+            }
+        }
+        let v = vec![0.0; g.n_v()];
+        let p = vec![0.7; g.n_cells()];
+        let f = forces_of_faces(&g, mu, &u, &v, &p);
+        // the channel is 1 long; the fluid drags the lower block along +x
+        assert!((f[0][0] - mu * uw / h).abs() < 1e-12, "{f:?}");
+        // a uniform pressure pushes the lower block down and the upper one up
+        assert!((f[0][1] + 0.7).abs() < 1e-12, "{f:?}");
+        assert!((f[1][1] - 0.7).abs() < 1e-12, "{f:?}");
+    }
+
+    #[test]
+    fn a_block_in_a_pressure_gradient_feels_minus_grad_p_times_its_area() {
+        let mut s = Scene::default();
+        s.grid.nx = 20;
+        s.grid.ny = 20;
+        s.solids = vec![Solid::rectangle(0.3, 0.4, 0.55, 0.6)];
+        let g = MacGrid::from_scene(&s).unwrap();
+        let (gx, gy) = (3.0, -2.0);
+        let p: Vec<f64> = (0..g.n_cells())
+            .map(|c| {
+                let (x, y) = (
+                    ((c % g.nx) as f64 + 0.5) * g.dx,
+                    ((c / g.nx) as f64 + 0.5) * g.dy,
+                );
+                1.0 + gx * x + gy * y
+            })
+            .collect();
+        let f = forces_of_faces(&g, 0.1, &vec![0.0; g.n_u()], &vec![0.0; g.n_v()], &p);
+        let area = 0.25 * 0.2; // 5 x 4 cells of 0.05
+        assert!((f[0][0] + gx * area).abs() < 1e-12, "{f:?}");
+        assert!((f[0][1] + gy * area).abs() < 1e-12, "{f:?}");
+    }
+}
