@@ -1,0 +1,47 @@
+//! DFG benchmark 2D-1 (flow past a cylinder, Re 20; `cases/cylinder-dfg-2d1.json`) with the
+//! staircase solid: drag and lift coefficients and the pressure difference against the
+//! reference values of `reference/data/cylinder_dfg.csv`, as measured (docs/cylinder.md).
+//!
+//! `measure_grid_sequence` (ignored, minutes) runs 10 / 20 / 40 cells per diameter and prints
+//! the table of docs/cylinder.md: `cargo test -p mlemp-core --test cylinder -- --ignored
+//! --nocapture measure`.
+
+mod support;
+
+use mlemp_core::reference::dfg::dfg_2d1;
+use std::time::Instant;
+
+/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`.
+fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
+    let nx = format!("grid.nx={}", 22 * per_d);
+    let ny = format!("grid.ny={}", 41 * per_d / 10);
+    let t = format!("stop.t_end={t_end}");
+    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t])
+}
+
+fn run(per_d: usize, t_end: f64) -> (f64, f64, f64, u64, f64) {
+    let s = scene(per_d, t_end);
+    let t0 = Instant::now();
+    let (r, _) = support::run_recorded(&s);
+    let secs = t0.elapsed().as_secs_f64();
+    let m = &r.metrics;
+    (m["cd"], m["cl"], m["delta_p"], r.steps, secs)
+}
+
+#[test]
+#[ignore = "minutes: the grid sequence of docs/cylinder.md"]
+fn measure_grid_sequence() {
+    let r = dfg_2d1();
+    println!(
+        "reference cd {:?} cl {:?} dp {:?}",
+        r.cd.reference(),
+        r.cl.reference(),
+        r.delta_p.reference()
+    );
+    for per_d in [10, 20, 40] {
+        let (cd, cl, dp, steps, secs) = run(per_d, 8.0);
+        println!(
+            "per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps {steps} wall_s {secs:.1}"
+        );
+    }
+}
