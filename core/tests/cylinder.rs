@@ -45,3 +45,14 @@ fn measure_grid_sequence() {
         );
     }
 }
+
+/// The coarse grid (10 cells per D, 220 x 41, t = 8), staircase. Measured (this build, 2
+/// loaded cores, test profile, 8 s): cd 5.72343 (+2.6 %), cl 0.01959 (+84 %), delta_p
+/// 0.11804 (+0.44 %). Pinned +-15 % of the measured values.
+#[test]
+fn coarse_grid_numbers_are_pinned() {
+    let (cd, cl, dp, _, _) = run(10, 8.0);
+    support::assert_pinned("cd, 10 per D", cd, 5.72343, 0.15);
+    support::assert_pinned("cl, 10 per D", cl, 0.01959, 0.15);
+    support::assert_pinned("delta_p, 10 per D", dp, 0.11804, 0.15);
+}

@@ -1,0 +1,86 @@
+//! Forces on solids against an analytic balance: a body-force-driven channel whose walls are
+//! two solid blocks. At steady state the wall forces balance the body force on the fluid,
+//! `F_x = rho f A` in total (A the fluid area), half on each block by symmetry, and the
+//! diagnostics' `drag` is that sum (`core/src/output/forces.rs` says why the staircase face
+//! integral meets the balance to the steady residual).
+
+use mlemp_core::scene::{Boundary, Forces, Solid};
+use mlemp_core::{Scene, Simulation};
+
+mod support;
+
+/// The channel with `n` fluid rows (two solid rows per block), to steady state.
+fn channel(n: usize) -> Scene {
+    let mut s = Scene::default();
+    let h = 1.0 / n as f64;
+    s.domain.height = 1.0 + 4.0 * h;
+    s.grid.nx = 16;
+    s.grid.ny = n + 4;
+    s.boundaries.left = Boundary::Periodic;
+    s.boundaries.right = Boundary::Periodic;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, 2.0 * h),
+        Solid::rectangle(0.0, 1.0 + 2.0 * h, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.fluid.viscosity = 1.0;
+    s.body_force = [8.0, 0.0]; // u_max = f H^2 / (8 nu) = 1
+    s.stop.t_end = 1.0;
+    s.output.every = 10;
+    s.output.forces = Some(Forces {
+        length: 1.0,
+        velocity: 1.0,
+    });
+    s.output.reference = Some(mlemp_core::scene::Reference::Poiseuille);
+    s
+}
+
+/// Relative error of the summed drag against `rho f A`, and the run's metrics.
+fn drag_error(n: usize) -> f64 {
+    let (result, records) = support::run_recorded(&channel(n));
+    let total = 8.0;
+    let last = records.last().expect("a record");
+    let m = &result.metrics;
+    let parts = m["drag_solid_0"] + m["drag_solid_1"];
+    assert!((parts - last.drag.expect("drag")).abs() < 1e-9 * total);
+    (last.drag.expect("drag") - total) / total
+}
+
+/// Measured (this build): -3.84 % at 16 fluid rows, -6.05 % at 32: the error does NOT fall
+/// with h. The face integral itself is exact for the discrete profile (unit tests in
+/// `output/forces.rs`); the deficit is the grid velocity next to the solid rows, which sits
+/// below the exact parabola's (an open problem of the transfers at staircase solid walls,
+/// not yet diagnosed). Pinned so that a change either way is seen.
+#[test]
+fn wall_drag_error_against_the_body_force_is_pinned() {
+    let (e16, e32) = (drag_error(16), drag_error(32));
+    println!("drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
+    support::assert_pinned("drag error, 16 rows", e16, -0.0384, 0.15);
+    support::assert_pinned("drag error, 32 rows", e32, -0.0605, 0.15);
+}
+
+#[test]
+fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
+    let s = channel(16);
+    let (result, records) = support::run_recorded(&s);
+    let last = records.last().expect("a record");
+    let total = 8.0 * 1.0 * 1.0; // rho f A
+    let drag = last.drag.expect("drag");
+    let lift = last.lift.expect("lift");
+    println!("drag {drag} lift {lift} cd {:?}", last.cd);
+    // within the first-order error measured above; the symmetric channel has no lift
+    assert!((drag - total).abs() < 0.05 * total, "drag {drag} vs {total}");
+    assert!(lift.abs() < 1e-9 * total, "lift {lift}");
+    assert_eq!(last.cd, Some(2.0 * drag), "cd = 2 F / (rho U^2 L) with U = L = 1");
+    let m = &result.metrics;
+    for k in ["drag_solid_0", "drag_solid_1"] {
+        assert!((m[k] - 0.5 * total).abs() < 0.05 * total, "{k} = {}", m[k]);
+    }
+    // setup built no forces without solids
+    let mut open = s.clone();
+    open.solids.clear();
+    open.stop.t_end = 0.05;
+    let mut sim = Simulation::new(&open).expect("setup");
+    let mut rec = support::Records::default();
+    sim.run(&mut rec);
+    assert!(rec.records.iter().all(|d| d.drag.is_none() && d.cd.is_none()));
+}
