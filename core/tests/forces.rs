@@ -68,9 +68,16 @@ fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
     let lift = last.lift.expect("lift");
     println!("drag {drag} lift {lift} cd {:?}", last.cd);
     // within the first-order error measured above; the symmetric channel has no lift
-    assert!((drag - total).abs() < 0.05 * total, "drag {drag} vs {total}");
+    assert!(
+        (drag - total).abs() < 0.05 * total,
+        "drag {drag} vs {total}"
+    );
     assert!(lift.abs() < 1e-9 * total, "lift {lift}");
-    assert_eq!(last.cd, Some(2.0 * drag), "cd = 2 F / (rho U^2 L) with U = L = 1");
+    assert_eq!(
+        last.cd,
+        Some(2.0 * drag),
+        "cd = 2 F / (rho U^2 L) with U = L = 1"
+    );
     let m = &result.metrics;
     for k in ["drag_solid_0", "drag_solid_1"] {
         assert!((m[k] - 0.5 * total).abs() < 0.05 * total, "{k} = {}", m[k]);
@@ -82,5 +89,9 @@ fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
     let mut sim = Simulation::new(&open).expect("setup");
     let mut rec = support::Records::default();
     sim.run(&mut rec);
-    assert!(rec.records.iter().all(|d| d.drag.is_none() && d.cd.is_none()));
+    assert!(
+        rec.records
+            .iter()
+            .all(|d| d.drag.is_none() && d.cd.is_none())
+    );
 }
