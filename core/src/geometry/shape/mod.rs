@@ -17,6 +17,16 @@
 //! Owns: shapes, their distances, normals and validation. Must not depend on the grid, the
 //! particles or the solver (the grid layout it checks against is [`UniformGrid`]).
 
+#[cfg(test)]
+mod tests;
+mod union;
+mod validate;
+
+pub use union::{Union, check_inside_domain, check_leaves_fluid};
+pub use validate::prefixed;
+#[allow(unused_imports)]
+use validate::*;
+
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -69,6 +79,7 @@ pub enum Shape {
 
 /// The `shape` key of a solid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ShapeKind {
     /// `x0, y0, x1, y1` (the default when `shape` is absent).
@@ -82,6 +93,7 @@ pub enum ShapeKind {
 /// The wire form of a [`Shape`]: every key of every kind, checked against `shape` on
 /// conversion so that a key of another kind is refused by name.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ShapeRepr {
     /// Kind of solid. Default: `rectangle`.
@@ -101,12 +113,14 @@ pub struct ShapeRepr {
     pub y1: Option<f64>,
     /// Circle centre `[x, y]`, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<[f64; 2]>))]
     pub centre: Option<Point>,
     /// Circle radius, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Polygon vertices, L.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "utoipa", schema(value_type = Option<Vec<Vec<f64>>>))]
     pub vertices: Option<Vec<Point>>,
 }
 
@@ -487,429 +501,5 @@ impl Shape {
             Shape::Polygon(p) => validate_polygon(p, &mut e),
         }
         e
-    }
-}
-
-fn validate_polygon(p: &Polygon, e: &mut Vec<SceneError>) {
-    let v = &p.vertices;
-    let n = v.len();
-    if n < 3 {
-        e.push(error(
-            "/vertices",
-            format!("a polygon needs at least 3 vertices (got {n})"),
-            v,
-        ));
-        return;
-    }
-    let mut finite = true;
-    for (k, q) in v.iter().enumerate() {
-        if !(q[0].is_finite() && q[1].is_finite()) {
-            finite = false;
-            e.push(error(
-                format!("/vertices/{k}"),
-                "coordinates must be finite numbers",
-                q,
-            ));
-        }
-    }
-    if !finite {
-        return;
-    }
-    let mut degenerate = false;
-    for k in 0..n {
-        let next = (k + 1) % n;
-        if v[k] == v[next] {
-            degenerate = true;
-            e.push(error(
-                format!("/vertices/{next}"),
-                format!("vertex {next} repeats vertex {k}: a zero-length edge"),
-                v[next],
-            ));
-        }
-    }
-    if degenerate {
-        return;
-    }
-    // zero area: every vertex on one line (the fan of triangles from vertex 0 has no area)
-    let b = Shape::Polygon(p.clone()).bounds();
-    let scale = (b.x1 - b.x0).max(b.y1 - b.y0);
-    let fan: f64 = (1..n - 1)
-        .map(|k| cross(sub(v[k], v[0]), sub(v[k + 1], v[0])).abs())
-        .sum();
-    if fan <= 1e-12 * scale * scale {
-        e.push(error(
-            "/vertices",
-            "the polygon has zero area (its vertices are collinear)",
-            v,
-        ));
-        return;
-    }
-    // O(n^2) test of every pair of edges: non-adjacent edges must not touch, adjacent edges
-    // must not fold back onto each other.
-    for i in 0..n {
-        for j in i + 1..n {
-            let (a, b) = (v[i], v[(i + 1) % n]);
-            let (c, d) = (v[j], v[(j + 1) % n]);
-            let adjacent = j == i + 1 || (i == 0 && j == n - 1);
-            let bad = if adjacent {
-                // shared vertex s; the others must not lie on a common ray from s
-                let (s, x, y) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
-                let (ex, ey) = (sub(x, s), sub(y, s));
-                cross(ex, ey) == 0.0 && dot(ex, ey) > 0.0
-            } else {
-                segments_touch(a, b, c, d)
-            };
-            if bad {
-                e.push(error(
-                    format!("/vertices/{i}"),
-                    format!(
-                        "the polygon intersects itself: edge {i} (vertices {i}-{}) meets edge \
-                         {j} (vertices {j}-{})",
-                        (i + 1) % n,
-                        (j + 1) % n
-                    ),
-                    serde_json::json!([[i, (i + 1) % n], [j, (j + 1) % n]]),
-                ));
-            }
-        }
-    }
-}
-
-/// True when the closed segments `[a, b]` and `[c, d]` share a point.
-fn segments_touch(a: Point, b: Point, c: Point, d: Point) -> bool {
-    let o = |p: Point, q: Point, r: Point| cross(sub(q, p), sub(r, p));
-    let on = |p: Point, q: Point, r: Point| {
-        r[0] >= p[0].min(q[0])
-            && r[0] <= p[0].max(q[0])
-            && r[1] >= p[1].min(q[1])
-            && r[1] <= p[1].max(q[1])
-    };
-    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    (d1 == 0.0 && on(c, d, a))
-        || (d2 == 0.0 && on(c, d, b))
-        || (d3 == 0.0 && on(a, b, c))
-        || (d4 == 0.0 && on(a, b, d))
-}
-
-fn error(
-    pointer: impl Into<String>,
-    message: impl Into<String>,
-    value: impl Serialize,
-) -> SceneError {
-    SceneError {
-        pointer: pointer.into(),
-        message: message.into(),
-        value: serde_json::to_value(value).unwrap_or(Value::Null),
-    }
-}
-
-/// The errors with `prefix` (e.g. `/solids/2`) put in front of their pointers.
-pub fn prefixed(prefix: &str, errors: Vec<SceneError>) -> Vec<SceneError> {
-    errors
-        .into_iter()
-        .map(|mut e| {
-            e.pointer = format!("{prefix}{}", e.pointer);
-            e
-        })
-        .collect()
-}
-
-/// Several solids: the fluid is what lies outside all of them.
-///
-/// `d(p) = min_k d_k(p)`: exact outside the solids and on their surfaces; inside a region
-/// where two solids overlap it is the distance to the nearer surface of either, a lower bound
-/// of the true depth (only the sign is used there).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Union {
-    /// The solids, in scene order.
-    pub shapes: Vec<Shape>,
-}
-
-impl Union {
-    /// The union of `shapes`.
-    pub fn new(shapes: Vec<Shape>) -> Union {
-        Union { shapes }
-    }
-
-    /// Signed distance (L) and the index of the solid that attains the minimum; `None` without
-    /// solids (all fluid: `+inf`).
-    pub fn nearest(&self, p: Point) -> (f64, Option<usize>) {
-        self.shapes
-            .iter()
-            .enumerate()
-            .fold((f64::INFINITY, None), |best, (k, s)| {
-                let d = s.distance(p);
-                if d < best.0 { (d, Some(k)) } else { best }
-            })
-    }
-
-    /// Signed distance `min_k d_k(p)`, L (`+inf` without solids).
-    pub fn distance(&self, p: Point) -> f64 {
-        self.nearest(p).0
-    }
-
-    /// Unit outward normal of the nearest solid at `p` (`[0, 0]` without solids).
-    pub fn normal(&self, p: Point) -> Point {
-        match self.nearest(p).1 {
-            Some(k) => self.shapes[k].normal(p),
-            None => [0.0, 0.0],
-        }
-    }
-
-    /// The closest surface point `p - d(p) n(p)` (exact outside the solids), L.
-    pub fn project(&self, p: Point) -> Point {
-        let (d, k) = self.nearest(p);
-        match k {
-            Some(k) => {
-                let n = self.shapes[k].normal(p);
-                [p[0] - d * n[0], p[1] - d * n[1]]
-            }
-            None => p,
-        }
-    }
-
-    /// Every problem of every solid, pointers `/solids/{k}/...`.
-    pub fn validate(&self) -> Vec<SceneError> {
-        self.shapes
-            .iter()
-            .enumerate()
-            .flat_map(|(k, s)| prefixed(&format!("/solids/{k}"), s.validate()))
-            .collect()
-    }
-}
-
-/// Solids that do not lie within the closed domain box (the rule rectangles have always had),
-/// pointer `/solids/{k}`. Call on shapes that passed [`Shape::validate`].
-pub fn check_inside_domain(solids: &Union, domain: &Aabb) -> Vec<SceneError> {
-    solids
-        .shapes
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| {
-            let b = s.bounds();
-            !(b.x0 >= domain.x0 && b.y0 >= domain.y0 && b.x1 <= domain.x1 && b.y1 <= domain.y1)
-        })
-        .map(|(k, s)| {
-            error(
-                format!("/solids/{k}"),
-                format!(
-                    "the solid must lie inside the domain [{}, {}] x [{}, {}]",
-                    domain.x0, domain.x1, domain.y0, domain.y1
-                ),
-                s,
-            )
-        })
-        .collect()
-}
-
-/// An error at `/solids` when no cell centre of `grid` lies in the fluid (`d >= 0`: today's
-/// staircase rule, where a centre on a surface is fluid). A cell whose centre is in fluid has
-/// a positive fluid fraction, so this also leaves fluid for the cut-cell method.
-pub fn check_leaves_fluid(solids: &Union, grid: &UniformGrid) -> Option<SceneError> {
-    if solids.shapes.is_empty() {
-        return None;
-    }
-    let any_fluid = (0..grid.ny)
-        .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
-        .any(|(i, j)| solids.distance(grid.cell_centre(i, j)) >= 0.0);
-    (!any_fluid).then(|| {
-        error(
-            "/solids",
-            "the solids cover every cell: no fluid left",
-            &solids.shapes,
-        )
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    fn parse(v: Value) -> Result<Shape, String> {
-        serde_path_to_error::deserialize::<_, Shape>(v).map_err(|e| e.inner().to_string())
-    }
-
-    #[test]
-    fn all_three_json_forms_deserialize_and_round_trip() {
-        let plain = parse(json!({"x0": 0.1, "y0": 0.0, "x1": 0.4, "y1": 0.2})).unwrap();
-        let tagged =
-            parse(json!({"shape": "rectangle", "x0": 0.1, "y0": 0.0, "x1": 0.4, "y1": 0.2}))
-                .unwrap();
-        assert_eq!(plain, tagged);
-        assert_eq!(
-            serde_json::to_value(&plain).unwrap(),
-            json!({"x0": 0.1, "y0": 0.0, "x1": 0.4, "y1": 0.2}),
-            "rectangles serialise as before issue 14"
-        );
-        let c = parse(json!({"shape": "circle", "centre": [0.2, 0.2], "radius": 0.05})).unwrap();
-        assert_eq!(
-            c,
-            Shape::Circle(Circle {
-                centre: [0.2, 0.2],
-                radius: 0.05
-            })
-        );
-        let p = parse(json!({"shape": "polygon", "vertices": [[0, 0], [1, 0], [0, 1]]})).unwrap();
-        assert_eq!(parse(serde_json::to_value(&p).unwrap()).unwrap(), p);
-        assert_eq!(parse(serde_json::to_value(&c).unwrap()).unwrap(), c);
-    }
-
-    #[test]
-    fn bad_json_names_the_field() {
-        let e =
-            parse(json!({"shape": "circle", "centre": [0, 0], "radius": 1, "x0": 0})).unwrap_err();
-        assert!(e.contains("`x0` is not a field of a circle"), "{e}");
-        let e = parse(json!({"shape": "circle", "centre": [0, 0]})).unwrap_err();
-        assert!(e.contains("missing `radius`"), "{e}");
-        let e = parse(json!({"shape": "circle", "centre": [0, 0], "radus": 1})).unwrap_err();
-        assert!(e.contains("unknown field `radus`"), "{e}");
-        let e = parse(json!({"shape": "ellipse"})).unwrap_err();
-        assert!(e.contains("unknown variant `ellipse`"), "{e}");
-        let e = parse(json!({"x0": 0, "y0": 0, "x1": 1})).unwrap_err();
-        assert!(e.contains("missing `y1`"), "{e}");
-    }
-
-    fn pointers(e: &[SceneError]) -> Vec<&str> {
-        e.iter().map(|e| e.pointer.as_str()).collect()
-    }
-
-    #[test]
-    fn validation_reports_every_error_with_its_pointer() {
-        let c = Shape::Circle(Circle {
-            centre: [f64::NAN, 0.0],
-            radius: 0.0,
-        });
-        assert_eq!(pointers(&c.validate()), ["/centre/0", "/radius"]);
-        let few = Shape::Polygon(Polygon {
-            vertices: vec![[0.0, 0.0], [1.0, 0.0]],
-        });
-        assert_eq!(pointers(&few.validate()), ["/vertices"]);
-        let inf = Shape::Polygon(Polygon {
-            vertices: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [f64::INFINITY, 1.0]],
-        });
-        assert_eq!(pointers(&inf.validate()), ["/vertices/3"]);
-        let flat = Shape::Polygon(Polygon {
-            vertices: vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]],
-        });
-        assert_eq!(pointers(&flat.validate()), ["/vertices"]);
-        assert!(flat.validate()[0].message.contains("zero area"));
-        // a bow tie: edges 0 (0-1) and 2 (2-3) cross
-        let bow = Shape::Polygon(Polygon {
-            vertices: vec![[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]],
-        });
-        let e = bow.validate();
-        assert_eq!(pointers(&e), ["/vertices/0"]);
-        assert_eq!(e[0].value, json!([[0, 1], [2, 3]]));
-        let rect = Shape::Rectangle(Rectangle {
-            x0: 1.0,
-            y0: 0.0,
-            x1: 0.5,
-            y1: f64::NAN,
-        });
-        assert_eq!(pointers(&rect.validate()), ["/y1", "/x1"]);
-        let u = Union::new(vec![c, bow]);
-        assert_eq!(
-            pointers(&u.validate()),
-            [
-                "/solids/0/centre/0",
-                "/solids/0/radius",
-                "/solids/1/vertices/0"
-            ]
-        );
-        let ok = Shape::Polygon(Polygon {
-            vertices: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [1.0, 0.5], [0.0, 2.0]],
-        });
-        assert!(ok.validate().is_empty(), "{:?}", ok.validate());
-    }
-
-    #[test]
-    fn domain_checks() {
-        let domain = Aabb {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 2.2,
-            y1: 0.41,
-        };
-        let cyl = Shape::Circle(Circle {
-            centre: [0.2, 0.2],
-            radius: 0.05,
-        });
-        let out = Shape::Circle(Circle {
-            centre: [0.2, 0.39],
-            radius: 0.05,
-        });
-        let u = Union::new(vec![cyl.clone(), out]);
-        assert_eq!(pointers(&check_inside_domain(&u, &domain)), ["/solids/1"]);
-        let grid = UniformGrid::new(22, 4, 0.1, 0.1025, [0.0, 0.0]);
-        assert!(check_leaves_fluid(&Union::new(vec![cyl]), &grid).is_none());
-        let all = Shape::Rectangle(Rectangle {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 2.2,
-            y1: 0.41,
-        });
-        let e = check_leaves_fluid(&Union::new(vec![all]), &grid).unwrap();
-        assert_eq!(e.pointer, "/solids");
-    }
-
-    #[test]
-    fn distances_and_normals_are_exact() {
-        let c = Shape::Circle(Circle {
-            centre: [1.0, 2.0],
-            radius: 0.5,
-        });
-        assert_eq!(c.distance([1.0, 3.0]), 0.5);
-        assert_eq!(c.distance([1.0, 2.0]), -0.5);
-        assert_eq!(c.normal([1.0, 1.0]), [0.0, -1.0]);
-        let r = Shape::Rectangle(Rectangle {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 2.0,
-            y1: 1.0,
-        });
-        assert_eq!(r.distance([3.0, 2.0]), 2f64.sqrt());
-        assert_eq!(r.distance([1.0, 0.25]), -0.25);
-        assert_eq!(r.normal([1.0, 0.25]), [0.0, -1.0]);
-        assert_eq!(r.normal([2.5, 0.5]), [1.0, 0.0]);
-        let p = Shape::Polygon(r_poly());
-        for q in [
-            [3.0, 2.0],
-            [1.0, 0.25],
-            [0.3, 0.9],
-            [-1.0, 0.5],
-            [1.9, -0.4],
-        ] {
-            assert!((p.distance(q) - r.distance(q)).abs() < 1e-15, "{q:?}");
-            let (a, b) = (p.normal(q), r.normal(q));
-            assert!((a[0] - b[0]).abs() + (a[1] - b[1]).abs() < 1e-15, "{q:?}");
-        }
-        // clockwise orientation gives the same solid
-        let mut cw = r_poly();
-        cw.vertices.reverse();
-        let cw = Shape::Polygon(cw);
-        assert_eq!(cw.distance([1.0, 0.25]), -0.25);
-        assert_eq!(cw.normal([1.0, 0.0]), [0.0, -1.0]);
-        // union: min of the distances, normal of the nearer solid
-        let u = Union::new(vec![c, r]);
-        assert_eq!(u.distance([1.0, 1.25]), 0.25);
-        assert_eq!(u.nearest([1.0, 1.7]).1, Some(0));
-        let q = u.project([1.0, 2.9]);
-        assert!((q[0] - 1.0).abs() < 1e-15 && (q[1] - 2.5).abs() < 1e-15);
-    }
-
-    fn r_poly() -> Polygon {
-        Rectangle {
-            x0: 0.0,
-            y0: 0.0,
-            x1: 2.0,
-            y1: 1.0,
-        }
-        .to_polygon()
     }
 }
