@@ -36,5 +36,7 @@ pub mod study;
 
 #[cfg(test)]
 mod double_double;
+#[cfg(test)]
+mod test_rng;
 
 // --- grid glue (added by core): `pub mod kernel; pub mod bilinear;` go here. ---

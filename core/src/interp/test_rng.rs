@@ -1,0 +1,14 @@
+//! Deterministic random numbers for the `interp` unit tests (no external crate).
+
+/// Deterministic xorshift64* PRNG in [0, 1).
+pub(crate) struct Rng(pub(crate) u64);
+
+impl Rng {
+    /// Next value in [0, 1).
+    pub(crate) fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
