@@ -7,8 +7,10 @@
 //! - `cargo xtask docs`: renders `docs/validation.md` from the table and the recorded results,
 //!   `docs/studies.md` from the study tables in `docs/studies/*.csv`, `docs/scene-rules.md`
 //!   from the gate's rule tables and `docs/performance.md` from the recorded bench output.
-//! - `cargo xtask bench`: runs `cargo bench -p mlemp-core --bench step` and records its output in
-//!   `docs/performance/step-bench.txt` (rendered into `docs/performance.md` by `docs`).
+//! - `cargo xtask bench`: runs `cargo bench -p mlemp-core --bench step` and `--bench interp` and
+//!   records their output in `docs/performance/{step,interp}-bench.txt` (rendered into
+//!   `docs/performance.md` by `docs`, with the side-by-side comparisons recorded there by
+//!   `core/benches/compare.py`).
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -441,6 +443,11 @@ fn render_performance(root: &Path) -> Result<String> {
         (
             "interp-bench.txt",
             "Interpolation stencils (`cargo bench -p mlemp-core --bench interp`)",
+        ),
+        (
+            "interp-svd-vs-qr.txt",
+            "Flat-limit minimum-norm solve: SVD before, QR after (`core/benches/compare.py`, \
+             both builds side by side in one run)",
         ),
     ] {
         let path = root.join("docs/performance").join(name);
