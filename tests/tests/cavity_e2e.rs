@@ -186,13 +186,6 @@ async fn running_job_serves_latest_snapshot() {
     assert_eq!(s, 200);
     let (s, _) = srv.get_json(&format!("/v1/jobs/{id}/result")).await;
     assert_eq!(s, 409, "no result while running");
-    let r = srv
-        .http
-        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-        .send()
-        .await
-        .unwrap();
-    assert!(r.status().is_success());
-    srv.wait_for(&id, &["cancelled"], 30).await;
+    srv.cancel_all(&[&id], 30).await;
     srv.stop().await;
 }

@@ -3,7 +3,6 @@
 //! Idempotency-Key replays and conflicts.
 
 use mlemp_tests::{TestServer, cavity, diverging};
-use std::time::Duration;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn queue_full_is_429_with_retry_after() {
@@ -18,29 +17,14 @@ async fn queue_full_is_429_with_retry_after() {
     assert_eq!(p["code"], "queue_full");
     assert!(h["retry-after"].to_str().unwrap().parse::<u64>().unwrap() >= 1);
     // cancelling a queued job frees a slot at once
-    let r = srv
-        .http
-        .post(srv.url(&format!("/v1/jobs/{q1}/cancel")))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status().as_u16(), 200);
-    let j: serde_json::Value = r.json().await.unwrap();
+    let (s, j) = srv.cancel(&q1).await;
+    assert_eq!(s, 200, "{j}");
     assert_eq!(
         (j["status"].as_str(), j["reason"].as_str()),
         (Some("cancelled"), Some("cancelled"))
     );
     let q3 = srv.submit_ok(&long).await;
-    for id in [&running, &q2, &q3] {
-        srv.http
-            .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-            .send()
-            .await
-            .unwrap();
-    }
-    for id in [&running, &q2, &q3] {
-        srv.wait_for(id, &["cancelled"], 30).await;
-    }
+    srv.cancel_all(&[&running, &q2, &q3], 30).await;
     srv.stop().await;
 }
 
@@ -49,22 +33,10 @@ async fn cancel_running_job_stops_within_one_step() {
     let srv = TestServer::start().await;
     let id = srv.submit_ok(&cavity(32, 1e4)).await;
     // wait until it has done some steps
-    loop {
-        let j = srv.wait_for(&id, &["running"], 30).await;
-        if j["progress"]["step"].as_u64().unwrap() >= 5 {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(10)).await;
-    }
+    srv.wait_for_step(&id, 5, 30).await;
     let t0 = std::time::Instant::now();
-    let r = srv
-        .http
-        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status().as_u16(), 202);
-    let j: serde_json::Value = r.json().await.unwrap();
+    let (s, j) = srv.cancel(&id).await;
+    assert_eq!(s, 202, "{j}");
     assert_eq!(j["cancel_requested"], true);
     let step_at_cancel = j["progress"]["step"].as_u64().unwrap();
     let done = srv.wait_for(&id, &["cancelled"], 30).await;
@@ -82,14 +54,8 @@ async fn cancel_running_job_stops_within_one_step() {
     );
     // idempotent, and a no-op now
     for _ in 0..2 {
-        let r = srv
-            .http
-            .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(r.status().as_u16(), 200);
-        let j: serde_json::Value = r.json().await.unwrap();
+        let (s, j) = srv.cancel(&id).await;
+        assert_eq!(s, 200, "{j}");
         assert_eq!(j["status"], "cancelled");
         assert_eq!(j["progress"]["step"].as_u64().unwrap(), final_step);
     }
@@ -184,13 +150,7 @@ async fn pagination_walks_every_job_newest_first() {
 async fn graceful_shutdown_checkpoints_the_running_job_and_restart_resumes_it() {
     let srv = TestServer::start().await;
     let id = srv.submit_ok(&cavity(24, 1e4)).await;
-    loop {
-        let j = srv.wait_for(&id, &["running"], 30).await;
-        if j["progress"]["step"].as_u64().unwrap() >= 3 {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(10)).await;
-    }
+    srv.wait_for_step(&id, 3, 30).await;
     // a websocket subscriber is told the server is going away
     let (mut ws, _) =
         tokio_tungstenite::connect_async(format!("{}/v1/jobs/{id}/events", srv.ws_base))
@@ -211,11 +171,6 @@ async fn graceful_shutdown_checkpoints_the_running_job_and_restart_resumes_it() 
     assert_eq!(j["restart"]["from"], "checkpoint", "{j}");
     assert!(j["restart"]["step"].as_u64().unwrap() >= 3);
     srv.wait_for(&id, &["running"], 30).await;
-    srv.http
-        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-        .send()
-        .await
-        .unwrap();
-    srv.wait_for(&id, &["cancelled"], 30).await;
+    srv.cancel_all(&[&id], 30).await;
     srv.stop().await;
 }

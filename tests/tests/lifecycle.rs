@@ -4,29 +4,6 @@
 
 use mlemp_server::config::Retention;
 use mlemp_tests::{TestServer, cavity};
-use serde_json::Value;
-
-async fn post_cancel(srv: &TestServer, id: &str) -> (u16, Value) {
-    let r = srv
-        .http
-        .post(srv.url(&format!("/v1/jobs/{id}/cancel")))
-        .send()
-        .await
-        .unwrap();
-    let s = r.status().as_u16();
-    (s, r.json().await.unwrap_or(Value::Null))
-}
-
-async fn delete(srv: &TestServer, id: &str) -> (u16, Value) {
-    let r = srv
-        .http
-        .delete(srv.url(&format!("/v1/jobs/{id}")))
-        .send()
-        .await
-        .unwrap();
-    let s = r.status().as_u16();
-    (s, r.json().await.unwrap_or(Value::Null))
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cancel_is_post_and_delete_removes_only_finished_jobs() {
@@ -37,24 +14,24 @@ async fn cancel_is_post_and_delete_removes_only_finished_jobs() {
     let queued = srv.submit_ok(&long).await;
     // DELETE refuses unfinished jobs and leaves them alone
     for id in [&running, &queued] {
-        let (s, p) = delete(&srv, id).await;
+        let (s, p) = srv.delete(id).await;
         assert_eq!(s, 409, "{p}");
         assert_eq!(p["code"], "job_not_finished");
     }
     assert_eq!(srv.job(&queued).await["status"], "queued");
     assert_eq!(srv.job(&running).await["status"], "running");
     // cancel: queued at once (200), running on its next step (202)
-    let (s, j) = post_cancel(&srv, &queued).await;
+    let (s, j) = srv.cancel(&queued).await;
     assert_eq!((s, j["status"].as_str()), (200, Some("cancelled")), "{j}");
-    let (s, j) = post_cancel(&srv, &running).await;
+    let (s, j) = srv.cancel(&running).await;
     assert_eq!(s, 202, "{j}");
     assert_eq!(j["cancel_requested"], true);
     srv.wait_for(&running, &["cancelled"], 30).await;
     // idempotent on a finished job
-    let (s, j) = post_cancel(&srv, &running).await;
+    let (s, j) = srv.cancel(&running).await;
     assert_eq!((s, j["status"].as_str()), (200, Some("cancelled")));
     // DELETE a finished job: 204, then the job and its files are gone
-    let (s, _) = delete(&srv, &running).await;
+    let (s, _) = srv.delete(&running).await;
     assert_eq!(s, 204);
     for path in [
         format!("/v1/jobs/{running}"),
@@ -65,7 +42,7 @@ async fn cancel_is_post_and_delete_removes_only_finished_jobs() {
         let (s, p) = srv.get_json(&path).await;
         assert_eq!(s, 404, "{path}: {p}");
     }
-    let (s, p) = delete(&srv, &running).await;
+    let (s, p) = srv.delete(&running).await;
     assert_eq!((s, p["code"].as_str()), (404, Some("not_found")));
     let list = srv.get_json("/v1/jobs").await.1;
     let ids: Vec<&str> = list["jobs"]
@@ -75,7 +52,7 @@ async fn cancel_is_post_and_delete_removes_only_finished_jobs() {
         .map(|j| j["id"].as_str().unwrap())
         .collect();
     assert_eq!(ids, vec![queued.as_str()]);
-    let (s, p) = post_cancel(&srv, "jnope").await;
+    let (s, p) = srv.cancel("jnope").await;
     assert_eq!((s, p["code"].as_str()), (404, Some("not_found")));
     srv.stop().await;
 }
@@ -147,9 +124,6 @@ async fn retry_after_is_the_queue_drain_estimate() {
         retry >= floor && retry <= floor + 2,
         "Retry-After {retry} s, expected about {floor} s"
     );
-    for id in [&a, &b, &c] {
-        post_cancel(&srv, id).await;
-    }
-    srv.wait_for(&a, &["cancelled"], 30).await;
+    srv.cancel_all(&[&a, &b, &c], 30).await;
     srv.stop().await;
 }
