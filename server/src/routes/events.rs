@@ -13,8 +13,8 @@
 use crate::error::{ApiError, ApiResult, ErrorCode, Problem};
 use crate::extract::{ApiPath, ApiQuery};
 use crate::jobs::frames::{
-    DEFAULT_EVERY_MS, EVERY_MS_RANGE, EVERY_STEPS_RANGE, Encoding, FieldKind, FrameRequest,
-    FrameSubscription, parse_field,
+    DEFAULT_EVERY_MS, EVERY_MS_RANGE, EVERY_STEPS_RANGE, Encoding, FrameRequest, FrameSubscription,
+    parse_field,
 };
 use crate::jobs::model::{Event, JobRecord};
 use crate::jobs::{Live, Subscription};
@@ -382,6 +382,7 @@ async fn close(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::jobs::frames::FieldKind;
 
     #[test]
     fn base64url_round_trips_tokens_of_every_length() {
