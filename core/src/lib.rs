@@ -14,6 +14,7 @@ pub mod boundary;
 pub mod cholesky;
 pub mod geometry;
 pub mod grid;
+pub mod input_error;
 pub mod interp;
 pub mod model;
 pub mod output;

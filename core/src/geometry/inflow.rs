@@ -19,7 +19,7 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
-use crate::scene::SceneError;
+use crate::input_error::SceneError;
 
 /// A linear ramp from 0 to `to` over `over`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

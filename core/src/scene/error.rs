@@ -1,39 +1,9 @@
-//! One problem with a scene, located by its JSON pointer.
+//! Locating a scene's problems: serde paths and lookups as JSON pointers (the error type
+//! itself is [`crate::input_error::SceneError`], shared with the geometry's validation).
 
-use serde::{Deserialize, Serialize};
+pub use crate::input_error::SceneError;
+pub(crate) use crate::input_error::err;
 use serde_json::Value;
-
-/// One problem with a scene: where (RFC 6901 JSON pointer), what, and the offending value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
-pub struct SceneError {
-    /// JSON pointer of the offending field, e.g. `/boundaries/top/velocity`.
-    pub pointer: String,
-    /// Human-readable description.
-    pub message: String,
-    /// The offending value (null when the field is missing).
-    pub value: Value,
-}
-
-impl std::fmt::Display for SceneError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: {} (got {})", self.pointer, self.message, self.value)
-    }
-}
-
-impl std::error::Error for SceneError {}
-
-pub(crate) fn err(
-    pointer: impl Into<String>,
-    message: impl Into<String>,
-    value: impl Serialize,
-) -> SceneError {
-    SceneError {
-        pointer: pointer.into(),
-        message: message.into(),
-        value: serde_json::to_value(value).unwrap_or(Value::Null),
-    }
-}
 
 /// Convert a serde path ("boundaries.top.velocity[1]") into a JSON pointer.
 pub(super) fn path_to_pointer(prefix: &str, path: &serde_path_to_error::Path) -> String {

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::fraction::UniformGrid;
-use crate::scene::SceneError;
+use crate::input_error::SceneError;
 
 /// A point or vector `[x, y]` (L).
 pub type Point = [f64; 2];
