@@ -31,6 +31,7 @@ cases!(
     "couette-open-re1000",
     "couette-re100",
     "couette-re1000",
+    "cylinder-dfg-2d1",
     "poiseuille-open-re1250",
     "poiseuille-open-re12_5",
     "poiseuille-re1250",
