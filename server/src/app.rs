@@ -41,7 +41,7 @@ impl Modify for BearerScheme {
         description = "Submit 2D incompressible-flow scenes (MLEMP solver), stream their diagnostics, fetch fields, particles and run directories. Errors are RFC 9457 problem+json with a stable `code`.",
         license(name = "MIT OR Apache-2.0")
     ),
-    components(schemas(crate::error::Problem, crate::error::FieldError, crate::error::ErrorCode, crate::jobs::model::Event, crate::routes::outputs::FieldFormat, crate::routes::outputs::FieldName, crate::routes::outputs::ParticleFormat)),
+    components(schemas(crate::error::Problem, crate::error::FieldError, crate::error::ErrorCode, crate::jobs::model::Event, crate::routes::outputs::FieldFormat, mlemp_core::fields::FieldKind, crate::routes::outputs::ParticleFormat)),
     modifiers(&BearerScheme),
     tags(
         (name = "jobs", description = "Submit, list, watch and cancel jobs"),

@@ -87,9 +87,10 @@ impl GridInfo {
     }
 }
 
-/// One of the cell-centred output fields.
+/// Field names (`mlemp_core::fields::FIELD_NAMES`): one of the cell-centred output fields.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema), schema(as = FieldName))]
 pub enum FieldKind {
     /// x velocity, L/T.
     U,

@@ -25,7 +25,7 @@ impl Simulation {
     /// Instantaneous cell-centred fields.
     pub fn fields(&self) -> Fields {
         Fields {
-            grid: GridInfo::of(&self.model.grid),
+            grid: self.grid_info(),
             t: self.model.clock.time,
             step: self.model.clock.iteration,
             averaged: false,

@@ -178,23 +178,6 @@ pub enum ParticleFormat {
     Npy,
 }
 
-/// Field names (`mlemp_core::fields::FIELD_NAMES`).
-#[derive(Debug, utoipa::ToSchema)]
-#[schema(rename_all = "snake_case")]
-#[allow(dead_code)]
-pub enum FieldName {
-    /// x velocity, L/T.
-    U,
-    /// y velocity, L/T.
-    V,
-    /// Pressure.
-    P,
-    /// |u|, L/T.
-    Speed,
-    /// dv/dx - du/dy, 1/T.
-    Vorticity,
-}
-
 /// Query of the fields route.
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
@@ -204,7 +187,7 @@ pub struct FieldsQuery {
     pub format: Option<String>,
     /// u | v | p | speed | vorticity: required for npy; for json and vtk it selects one field
     /// (default: all).
-    #[param(value_type = Option<FieldName>)]
+    #[param(value_type = Option<mlemp_core::fields::FieldKind>)]
     pub name: Option<String>,
 }
 
