@@ -445,6 +445,11 @@ fn render_performance(root: &Path) -> Result<String> {
             "Interpolation stencils (`cargo bench -p mlemp-core --bench interp`)",
         ),
         (
+            "interp-dense-before-after.txt",
+            "Flat-limit dense algebra: hand-written Jacobi SVD before, faer after \
+             (`core/benches/compare.py`, both builds side by side in one run)",
+        ),
+        (
             "interp-svd-vs-qr.txt",
             "Flat-limit minimum-norm solve: SVD before, QR after (`core/benches/compare.py`, \
              both builds side by side in one run)",

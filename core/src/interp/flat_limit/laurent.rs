@@ -2,12 +2,15 @@
 //! `s = min{L - 1 : rank(T_L) - rank(T_{L-1}) = N}` by SVD rank increments (relative tolerance
 //! `rank_tol`, 1e-10), then the minimum-norm solution of `T_L y = f e_s` at the known rank
 //! `r = rank(T_{s+1}) + (L - s - 1) N` by the truncated-SVD pseudo-inverse
-//! `y = V_r S_r^-1 U_r^T b` (faer's dense SVD throughout).
+//! `y = V_r S_r^-1 U_r^T b` (faer's dense SVD throughout, sequential: [`svd`]).
 //!
 //! Kernel-agnostic: the caller supplies the blocks `A_k` of `A(eps) = sum_k eps^k A_k`.
 //! Depends on faer's dense SVD only.
 
-use faer::MatRef;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::svd::{ComputeSvdVectors, svd as faer_svd, svd_scratch};
+use faer::diag::Diag;
+use faer::{Mat, MatRef, Par};
 
 use super::{FlatLimitError, FlatLimitParams};
 
@@ -29,17 +32,58 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
     t
 }
 
-/// Singular values (nonincreasing) of the column-major `dim x dim` matrix `t` (faer's SVD).
+/// The SVD of the column-major `dim x dim` matrix `t` by faer's dense routine, on the calling
+/// thread (`Par::Seq`: these matrices are at most a few hundred wide, and the solver calls
+/// this from rayon workers, where nested parallelism only adds hand-offs): the singular values
+/// (nonincreasing) and, with `vectors`, `U` and `V` (column-major, `dim x dim`).
+///
+/// # Errors
+/// `None` for non-finite entries or when the SVD does not converge.
+fn svd(t: &[f64], dim: usize, vectors: bool) -> Option<(Vec<f64>, Option<(Mat<f64>, Mat<f64>)>)> {
+    if t.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let a = MatRef::from_column_major_slice(t, dim, dim);
+    let which = if vectors {
+        ComputeSvdVectors::Thin
+    } else {
+        ComputeSvdVectors::No
+    };
+    let mut buf = MemBuffer::try_new(svd_scratch::<f64>(
+        dim,
+        dim,
+        which,
+        which,
+        Par::Seq,
+        Default::default(),
+    ))
+    .ok()?;
+    let mut s = Diag::<f64>::zeros(dim);
+    let mut uv = vectors.then(|| (Mat::<f64>::zeros(dim, dim), Mat::<f64>::zeros(dim, dim)));
+    let (u, v) = match uv.as_mut() {
+        Some((u, v)) => (Some(u.as_mut()), Some(v.as_mut())),
+        None => (None, None),
+    };
+    faer_svd(
+        a,
+        s.as_mut(),
+        u,
+        v,
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .ok()?;
+    let sv: Vec<f64> = s.column_vector().iter().copied().collect();
+    Some((sv, uv))
+}
+
+/// Singular values (nonincreasing) of the column-major `dim x dim` matrix `t` ([`svd`]).
 ///
 /// # Errors
 /// `None` for non-finite entries or when the SVD does not converge.
 fn singular_values(t: &[f64], dim: usize) -> Option<Vec<f64>> {
-    if t.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    MatRef::from_column_major_slice(t, dim, dim)
-        .singular_values()
-        .ok()
+    svd(t, dim, false).map(|(s, _)| s)
 }
 
 /// Numerical rank: singular values above `rel_tol * max`.
@@ -61,13 +105,8 @@ fn min_norm_solve(
     max_rank: usize,
     rcond: f64,
 ) -> Option<Vec<f64>> {
-    if t.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let svd = MatRef::from_column_major_slice(t, dim, dim)
-        .thin_svd()
-        .ok()?;
-    let (u, v, s) = (svd.U(), svd.V(), svd.S().column_vector());
+    let (s, uv) = svd(t, dim, true)?;
+    let (u, v) = uv?;
     let s0 = s[0];
     let r = (0..max_rank.min(dim))
         .take_while(|&k| s[k] > rcond * s0 && s[k].is_finite())

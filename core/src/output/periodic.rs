@@ -1,0 +1,268 @@
+//! Metrics of a periodic flow from its force history (the DFG 2D-2 quantities, Schäfer & Turek
+//! 1996): the Strouhal number, the extremes of the force coefficients over the last period and
+//! the pressure difference half a period after the lift maximum.
+//!
+//! **Rule.** The history is judged on its *settled window*, the second half of the recorded
+//! time span `[t_first + (t_last - t_first) / 2, t_last]` (a run starts from rest; its first
+//! half holds the onset of shedding). In the window:
+//! - the mean level of the lift is the midrange `m = (max cl + min cl) / 2`;
+//! - the upward crossings of `cl - m` are located by linear interpolation between samples:
+//!   `t_0 < t_1 < ... < t_P`, `P >= 1` whole periods; the frequency is `f = P / (t_P - t_0)`
+//!   and `St = f L / U` (`L`, `U` the reference length and velocity of `output.forces`);
+//! - `cd_max`, `cd_min`, `cl_max`, `cl_min` are the extremes over the last whole period
+//!   `[t_{P-1}, t_P]`, each refined by the parabola through the extreme sample and its two
+//!   neighbours (sub-step accuracy);
+//! - `delta_p` is taken at `t* = t_max + 1 / (2 f)` (`t_max` the time of the lift maximum of the
+//!   last period), the DFG definition; when `t*` lies past the end of the history, one period
+//!   earlier, `t* - 1 / f` (the flow is periodic); linear interpolation in time;
+//! - `cl_max_drift = (cl_max(P) - cl_max(P-1)) / cl_max(P)`, the change of the lift maximum
+//!   between the last two periods (needs `P >= 2`; NaN otherwise): how far from settled the
+//!   oscillation still is.
+//!
+//! Owns: this rule and the history it reads. Must not depend on the step or the run controller.
+
+use serde::{Deserialize, Serialize};
+
+/// One sample per step of the force coefficients and the pressure difference (dimensionless,
+/// and M/(L T^2)), for the periodic metrics; part of the checkpoint.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ForceHistory {
+    /// Time of each sample, T (increasing).
+    pub t: Vec<f64>,
+    /// Drag coefficient.
+    pub cd: Vec<f64>,
+    /// Lift coefficient.
+    pub cl: Vec<f64>,
+    /// Pressure difference between the scene's two DFG points, M/(L T^2).
+    pub delta_p: Vec<f64>,
+}
+
+impl ForceHistory {
+    /// Append one sample (non-finite samples are kept: the metrics then report nothing).
+    pub fn push(&mut self, t: f64, cd: f64, cl: f64, delta_p: f64) {
+        self.t.push(t);
+        self.cd.push(cd);
+        self.cl.push(cl);
+        self.delta_p.push(delta_p);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether no sample was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The periodic metrics of a history (see the module docs for the rule).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodicMetrics {
+    /// Strouhal number `f L / U`.
+    pub strouhal: f64,
+    /// Shedding frequency `f`, 1/T.
+    pub frequency: f64,
+    /// Whole periods `P` the frequency was measured over.
+    pub periods: usize,
+    /// Largest drag coefficient of the last period.
+    pub cd_max: f64,
+    /// Smallest drag coefficient of the last period.
+    pub cd_min: f64,
+    /// Largest lift coefficient of the last period.
+    pub cl_max: f64,
+    /// Smallest lift coefficient of the last period.
+    pub cl_min: f64,
+    /// Pressure difference half a period after the lift maximum, M/(L T^2).
+    pub delta_p: f64,
+    /// Relative change of `cl_max` between the last two periods (NaN with one period).
+    pub cl_max_drift: f64,
+}
+
+/// The periodic metrics of `h` with reference length `length` (L) and velocity `velocity`
+/// (L/T); `None` when the settled window holds no whole period, a sample is non-finite, or the
+/// lift does not oscillate (constant).
+pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<PeriodicMetrics> {
+    let n = h.len();
+    if n < 3 || h.cd.len() != n || h.cl.len() != n || h.delta_p.len() != n {
+        return None;
+    }
+    let (t_first, t_last) = (h.t[0], h.t[n - 1]);
+    let start = h.t.partition_point(|&t| t < t_first + 0.5 * (t_last - t_first));
+    let window = start..n;
+    let finite = |v: &[f64]| v[window.clone()].iter().all(|x| x.is_finite());
+    if !(finite(&h.t) && finite(&h.cd) && finite(&h.cl) && finite(&h.delta_p)) {
+        return None;
+    }
+    let (lo, hi) = h.cl[window.clone()]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if hi <= lo {
+        return None;
+    }
+    let m = 0.5 * (lo + hi);
+    // upward crossings of cl - m, as (time, index of the sample after the crossing)
+    let crossings: Vec<(f64, usize)> = (start.max(1)..n)
+        .filter_map(|k| {
+            let (a, b) = (h.cl[k - 1] - m, h.cl[k] - m);
+            (a < 0.0 && b >= 0.0).then(|| {
+                let s = -a / (b - a);
+                (h.t[k - 1] + s * (h.t[k] - h.t[k - 1]), k)
+            })
+        })
+        .collect();
+    let periods = crossings.len().checked_sub(1).filter(|&p| p >= 1)?;
+    let (t0, _) = crossings[0];
+    let (tp, kp) = crossings[periods];
+    let frequency = periods as f64 / (tp - t0);
+    let (_, kq) = crossings[periods - 1];
+    let last = (kq - 1)..kp;
+    let (cd_max, _) = extreme(&h.t, &h.cd, last.clone(), 1.0);
+    let (cd_min, _) = extreme(&h.t, &h.cd, last.clone(), -1.0);
+    let (cl_max, t_max) = extreme(&h.t, &h.cl, last.clone(), 1.0);
+    let (cl_min, _) = extreme(&h.t, &h.cl, last, -1.0);
+    let cl_max_drift = if periods >= 2 {
+        let (_, kr) = crossings[periods - 2];
+        let (prev, _) = extreme(&h.t, &h.cl, (kr - 1)..kq, 1.0);
+        (cl_max - prev) / cl_max
+    } else {
+        f64::NAN
+    };
+    let mut t_star = t_max + 0.5 / frequency;
+    if t_star > t_last {
+        t_star -= 1.0 / frequency;
+    }
+    let delta_p = at_time(&h.t, &h.delta_p, t_star)?;
+    Some(PeriodicMetrics {
+        strouhal: frequency * length / velocity,
+        frequency,
+        periods,
+        cd_max,
+        cd_min,
+        cl_max,
+        cl_min,
+        delta_p,
+        cl_max_drift,
+    })
+}
+
+/// The largest (`sign` 1) or smallest (`sign` -1) value of `y` over the sample range `r`,
+/// refined by the parabola through the extreme sample and its neighbours, and its time.
+fn extreme(t: &[f64], y: &[f64], r: std::ops::Range<usize>, sign: f64) -> (f64, f64) {
+    let k = r
+        .clone()
+        .max_by(|&a, &b| (sign * y[a]).total_cmp(&(sign * y[b])))
+        .unwrap_or(r.start);
+    if k == 0 || k + 1 >= y.len() {
+        return (y[k], t[k]);
+    }
+    let (t0, t1, t2) = (t[k - 1], t[k], t[k + 1]);
+    let (y0, y1, y2) = (y[k - 1], y[k], y[k + 1]);
+    // Newton form of the parabola through the three samples (uneven spacing allowed)
+    let d01 = (y1 - y0) / (t1 - t0);
+    let d12 = (y2 - y1) / (t2 - t1);
+    let c = (d12 - d01) / (t2 - t0);
+    if sign * c >= 0.0 || !c.is_finite() {
+        return (y1, t1);
+    }
+    // y(s) = y1 + b (s - t1) + c (s - t1)^2 with b the slope at t1
+    let b = d01 + c * (t1 - t0);
+    let s = (-b / (2.0 * c)).clamp(t0 - t1, t2 - t1);
+    (y1 + b * s + c * s * s, t1 + s)
+}
+
+/// `y` at time `s` by linear interpolation (None outside the samples).
+fn at_time(t: &[f64], y: &[f64], s: f64) -> Option<f64> {
+    let k = t.partition_point(|&x| x < s);
+    if k == 0 {
+        return (t.first() == Some(&s)).then(|| y[0]);
+    }
+    if k >= t.len() {
+        return None;
+    }
+    let w = (s - t[k - 1]) / (t[k] - t[k - 1]);
+    Some(y[k - 1] + w * (y[k] - y[k - 1]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A shedding-like history: cl = a sin(2 pi f t) + c0, cd = d0 + b sin(4 pi f t + 0.3)
+    /// (drag at twice the frequency), dp = p0 + q sin(2 pi f t), after a start-up transient.
+    fn synthetic(f: f64, dt: f64, t_end: f64) -> ForceHistory {
+        let mut h = ForceHistory::default();
+        let n = (t_end / dt).round() as usize;
+        for k in 0..=n {
+            let t = k as f64 * dt;
+            let ramp = if t < 2.0 { t / 2.0 } else { 1.0 };
+            let w = 2.0 * PI * f * t;
+            h.push(
+                t,
+                3.2 + 0.02 * ramp * (2.0 * w + 0.3).sin(),
+                0.01 + ramp * w.sin(),
+                2.48 + 0.1 * w.sin(),
+            );
+        }
+        h
+    }
+
+    #[test]
+    fn a_sinusoid_gives_its_frequency_and_extremes() {
+        // f = 3.018 (St 0.3018 with L 0.1, U 1), 30 samples per period
+        let f = 3.018;
+        let h = synthetic(f, 1.0 / (30.0 * f), 8.0);
+        let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        assert!((m.strouhal - 0.3018).abs() < 1e-6, "{m:?}");
+        assert!((m.frequency - f).abs() < 1e-5, "{m:?}");
+        // upward crossings in the settled window [4, 8] at t = k / f, k = 13..=24: 11 periods
+        assert_eq!(m.periods, 11);
+        // parabolic refinement at 30 samples per period: error ~ (2 pi / 30)^2 / 8 ~ 5e-3 of
+        // the amplitude before refinement, 1e-4 after
+        assert!((m.cl_max - 1.01).abs() < 2e-4, "{}", m.cl_max);
+        assert!((m.cl_min + 0.99).abs() < 2e-4, "{}", m.cl_min);
+        assert!((m.cd_max - 3.22).abs() < 2e-5, "{}", m.cd_max);
+        assert!((m.cd_min - 3.18).abs() < 2e-5, "{}", m.cd_min);
+        // half a period after the lift maximum (w = pi/2) dp = p0 + q sin(3 pi / 2) = p0 - q
+        assert!((m.delta_p - 2.38).abs() < 1e-3, "{}", m.delta_p);
+        assert!(m.cl_max_drift.abs() < 1e-4, "{}", m.cl_max_drift);
+    }
+
+    #[test]
+    fn a_growing_oscillation_reports_its_drift() {
+        let mut h = synthetic(3.0, 0.01, 6.0);
+        for k in 0..h.len() {
+            h.cl[k] *= 1.0 + 0.05 * h.t[k];
+        }
+        let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        // cl_max grows by 5% per unit time: one period (1/3) apart, ~1.3% of the value
+        assert!(m.cl_max_drift > 0.01 && m.cl_max_drift < 0.02, "{m:?}");
+    }
+
+    #[test]
+    fn steady_or_short_histories_have_no_period() {
+        let mut h = ForceHistory::default();
+        for k in 0..100 {
+            h.push(k as f64 * 0.01, 5.58, 0.0106, 0.1175);
+        }
+        assert_eq!(periodic_metrics(&h, 0.1, 0.2), None, "constant lift");
+        let h = synthetic(1.0, 0.01, 2.5); // window [1.25, 2.5]: one crossing only
+        assert_eq!(periodic_metrics(&h, 0.1, 1.0), None);
+        let mut h = synthetic(3.0, 0.01, 6.0);
+        let last = h.len() - 1;
+        h.cd[last] = f64::NAN;
+        assert_eq!(periodic_metrics(&h, 0.1, 1.0), None, "non-finite sample");
+    }
+
+    #[test]
+    fn parabolic_refinement_is_exact_for_a_parabola() {
+        let t: Vec<f64> = [0.0, 0.1, 0.25, 0.3].to_vec();
+        let y: Vec<f64> = t.iter().map(|&s| 2.0 - (s - 0.17f64).powi(2)).collect();
+        let (v, at) = extreme(&t, &y, 0..4, 1.0);
+        assert!((v - 2.0).abs() < 1e-12 && (at - 0.17).abs() < 1e-12, "{v} {at}");
+    }
+}
