@@ -13,8 +13,8 @@
 //!   bottom-row velocity (the sign of the wall shear) behind the step, measured from the step
 //!   face in step heights, linear interpolation between cell centres (sub-cell).
 //!
-//! - `dfg_cylinder` (2D-1): `cd`, `cl`, `delta_p` against Schäfer & Turek's benchmark
-//!   ([`dfg_metrics`]); with `output.forces`, every reference also gets `drag_solid_{k}`,
+//! - `dfg_cylinder` 2D-1: `cd`, `cl`, `delta_p`, `recirculation_length` against Schäfer &
+//!   Turek's benchmark ([`dfg_metrics`]); 2D-2: [`periodic_dfg_metrics`] on the force history; with `output.forces`, every reference also gets `drag_solid_{k}`,
 //!   `lift_solid_{k}` (the force on each solid, M L/T^2 per unit depth).
 //!
 //! Owns: these metric definitions (all of them: the run controller only gathers them). Must not
@@ -24,9 +24,10 @@ use crate::geometry::shape::Union;
 use crate::grid::{MacGrid, inflow_speed};
 use crate::output::fields::{CentreSampler, FieldSet, Fields};
 use crate::output::forces::{coefficient, staircase_forces};
+use crate::output::periodic::{ForceHistory, periodic_metrics};
 use crate::output::points::sample_near_solids;
 use crate::reference;
-use crate::scene::{Boundary, InflowProfile, Reference, Scene, Side};
+use crate::scene::{Boundary, DfgCase, InflowProfile, Reference, Scene, Side};
 use std::collections::BTreeMap;
 
 /// Metrics for the open-boundary references (empty for the others), names suffixed by `suffix`.
@@ -280,7 +281,13 @@ pub fn reference_metrics(
                     max / scale.max(f64::MIN_POSITIVE),
                 );
             }
-            Reference::DfgCylinder { .. } => m.extend(dfg_metrics(scene, grid, fs, suffix)),
+            Reference::DfgCylinder {
+                case: DfgCase::Steady,
+            } => m.extend(dfg_metrics(scene, grid, fs, suffix)),
+            // 2D-2's metrics come from the force history (output::periodic), not the fields
+            Reference::DfgCylinder {
+                case: DfgCase::Periodic,
+            } => {}
             _ => m.extend(open_metrics(scene, grid, fs, suffix)),
         }
     }
@@ -304,9 +311,11 @@ fn fs_forces(scene: &Scene, grid: &MacGrid, fs: &FieldSet) -> Vec<[f64; 2]> {
 }
 
 /// The DFG cylinder metrics (case 2D-1): `cd`, `cl` of the summed forces with
-/// `output.forces`, and `delta_p` = p(0.15, 0.2) - p(0.25, 0.2) (points on the cylinder,
-/// evaluated by [`crate::output::points`]), each with `_ref` (the high-accuracy value of
-/// `reference/data/cylinder_dfg.csv`) and `_rel_err` = (value - ref) / ref.
+/// `output.forces`, `delta_p` = p(0.15, 0.2) - p(0.25, 0.2) (points on the cylinder,
+/// evaluated by [`crate::output::points`]) and `recirculation_length`
+/// ([`recirculation_length`]), each with `_ref` (the high-accuracy value of
+/// `reference/data/cylinder_dfg.csv`, or the midpoint of Schäfer & Turek's interval where only
+/// that is given) and `_rel_err` = (value - ref) / ref.
 pub fn dfg_metrics(
     scene: &Scene,
     grid: &MacGrid,
@@ -333,11 +342,82 @@ pub fn dfg_metrics(
         put("cd", coefficient(fx, rho, fr.velocity, fr.length), r.cd);
         put("cl", coefficient(fy, rho, fr.velocity, fr.length), r.cl);
     }
+    put("delta_p", dfg_delta_p(scene, grid, fs), r.delta_p);
+    if let Some(la) = recirculation_length(grid, fs) {
+        put("recirculation_length", la, r.recirculation_length);
+    }
+    m
+}
+
+/// The DFG pressure difference `p(0.15, 0.2) - p(0.25, 0.2)` of the cell-centred pressure of
+/// `fs` (the points lie on the cylinder: [`crate::output::points`]), M/(L T^2).
+pub fn dfg_delta_p(scene: &Scene, grid: &MacGrid, fs: &FieldSet) -> f64 {
     let solids = Union::new(scene.solids.iter().map(|s| s.shape.clone()).collect());
     let sampler = CentreSampler::new(grid, fs);
     let h = grid.dx.max(grid.dy);
     let p = |x: [f64; 2]| sample_near_solids(&sampler, &solids, "p", x, h);
-    put("delta_p", p([0.15, 0.2]) - p([0.25, 0.2]), r.delta_p);
+    p([0.15, 0.2]) - p([0.25, 0.2])
+}
+
+/// Start of the DFG wake line: the rear point of the cylinder, L.
+const DFG_REAR: [f64; 2] = [0.25, 0.2];
+
+/// The DFG recirculation length `La = x_r - 0.25` (L): `x_r` the first point behind the
+/// cylinder on y = 0.2 where the bilinearly sampled u turns from backward to forward, located
+/// by linear interpolation between samples a quarter cell apart; the scan starts at the first
+/// fluid sample behind the rear point (inside the staircase the fields are NaN). `None`
+/// without a backward-flow region.
+pub fn recirculation_length(grid: &MacGrid, fs: &FieldSet) -> Option<f64> {
+    let sampler = CentreSampler::new(grid, fs);
+    let step = 0.25 * grid.dx;
+    let n = ((grid.width - DFG_REAR[0]) / step).floor() as usize;
+    let line: Vec<(f64, f64)> = (0..=n)
+        .map(|k| {
+            let x = DFG_REAR[0] + k as f64 * step;
+            (x, sampler.sample("u", x, DFG_REAR[1]))
+        })
+        .skip_while(|(_, u)| !u.is_finite())
+        .take_while(|(_, u)| u.is_finite())
+        .collect();
+    let start = line.iter().position(|&(_, u)| u < 0.0)?;
+    line[start..].windows(2).find_map(|w| {
+        let ((x0, a), (x1, b)) = (w[0], w[1]);
+        (a < 0.0 && b >= 0.0).then(|| x0 - a / (b - a) * (x1 - x0) - DFG_REAR[0])
+    })
+}
+
+/// The DFG 2D-2 metrics of a force history ([`crate::output::periodic`]): `strouhal`,
+/// `cd_max`, `cd_min`, `cl_max`, `cl_min`, `delta_p`, each with `_ref` and `_rel_err` against
+/// `reference/data/cylinder_dfg.csv`, and `periods` (whole periods measured), `frequency`
+/// (1/T), `cl_max_drift` (relative change of cl_max over the last period). Empty without a
+/// whole period in the second half of the history or without `output.forces`.
+pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String, f64> {
+    let mut m = BTreeMap::new();
+    let Some(fr) = scene.output.forces else {
+        return m;
+    };
+    let Some(pm) = periodic_metrics(h, fr.length, fr.velocity) else {
+        return m;
+    };
+    let r = reference::dfg::dfg_2d2();
+    let mut put = |name: &str, x: f64, q: reference::dfg::Quantity| {
+        m.insert(name.to_string(), x);
+        if let Some(v) = q.reference() {
+            m.insert(format!("{name}_ref"), v);
+            m.insert(format!("{name}_rel_err"), (x - v) / v);
+        }
+    };
+    put("strouhal", pm.strouhal, r.strouhal);
+    put("cd_max", pm.cd_max, r.cd_max);
+    put("cd_min", pm.cd_min, r.cd_min);
+    put("cl_max", pm.cl_max, r.cl_max);
+    put("cl_min", pm.cl_min, r.cl_min);
+    put("delta_p", pm.delta_p, r.delta_p);
+    m.insert("periods".into(), pm.periods as f64);
+    m.insert("frequency".into(), pm.frequency);
+    if pm.cl_max_drift.is_finite() {
+        m.insert("cl_max_drift".into(), pm.cl_max_drift);
+    }
     m
 }
 
@@ -371,5 +451,41 @@ mod tests {
         }
         let x1 = reattachment(&g, &fs, 1.0).unwrap();
         assert!((x1 - 3.3).abs() < 1e-12, "{x1}");
+    }
+
+    #[test]
+    fn recirculation_length_of_a_synthetic_wake() {
+        // the DFG cylinder at 20 cells per D; u = x - 0.3347 on every fluid cell: the wake
+        // line turns forward at x = 0.3347, La = 0.0847 (linear data: exact)
+        let mut sc = Scene::default();
+        sc.domain.width = 2.2;
+        sc.domain.height = 0.41;
+        sc.grid.nx = 440;
+        sc.grid.ny = 82;
+        sc.solids = vec![crate::scene::Solid::new(
+            crate::geometry::shape::Shape::Circle(crate::geometry::shape::Circle {
+                centre: [0.2, 0.2],
+                radius: 0.05,
+            }),
+        )];
+        let g = MacGrid::from_scene(&sc).unwrap();
+        let mut fs = crate::output::fields::cell_centred(
+            &g,
+            &vec![0.0; g.n_u()],
+            &vec![0.0; g.n_v()],
+            &vec![0.0; g.n_cells()],
+        );
+        for (k, u) in fs.u.iter_mut().enumerate() {
+            if u.is_finite() {
+                *u = ((k % g.nx) as f64 + 0.5) * g.dx - 0.3347;
+            }
+        }
+        let la = recirculation_length(&g, &fs).expect("a backward-flow region");
+        assert!((la - 0.0847).abs() < 1e-12, "{la}");
+        // forward flow everywhere: no recirculation
+        for u in fs.u.iter_mut().filter(|u| u.is_finite()) {
+            *u = 1.0;
+        }
+        assert_eq!(recirculation_length(&g, &fs), None);
     }
 }

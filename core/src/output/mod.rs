@@ -9,6 +9,7 @@ pub mod fields;
 pub mod forces;
 pub mod format;
 pub mod metrics;
+pub mod periodic;
 pub mod points;
 pub mod result;
 pub mod run_directory;

@@ -281,21 +281,6 @@ pub const RULES: &[Rule] = &[
         example: r#"{"solids_method": "cut"}"#,
     },
     Rule {
-        id: "dfg_cylinder_steady_only",
-        pointer: "/output/reference/case",
-        message: "the DFG 2D-2 metrics (Strouhal number, force extrema over a period) are not \
-                  built yet; `2d1` (steady) is",
-        broken: |s| {
-            matches!(
-                s.output.reference,
-                Some(Reference::DfgCylinder {
-                    case: super::DfgCase::Periodic
-                })
-            )
-        },
-        example: r#"{"output": {"reference": {"kind": "dfg_cylinder", "case": "2d2"}}}"#,
-    },
-    Rule {
         id: "dfg_cylinder_forces",
         pointer: "/output/forces",
         message: "the DFG cylinder reference reports cd and cl: it needs `output.forces` \

@@ -52,7 +52,7 @@ pub enum Reference {
     /// and `delta_p` = p(0.15, 0.2) - p(0.25, 0.2), each with `_ref` and `_rel_err` from
     /// `reference/data/cylinder_dfg.csv`.
     DfgCylinder {
-        /// `2d1` (Re 20, steady) or `2d2` (Re 100, periodic; not built yet).
+        /// `2d1` (Re 20, steady) or `2d2` (Re 100, periodic).
         case: DfgCase,
     },
 }
@@ -75,7 +75,8 @@ pub enum DfgCase {
     /// 2D-1: Re 20, steady.
     #[serde(rename = "2d1")]
     Steady,
-    /// 2D-2: Re 100, periodic (its metrics are not built yet).
+    /// 2D-2: Re 100, periodic: Strouhal number, force extremes over the last period and
+    /// delta_p half a period after the lift maximum, from the force history.
     #[serde(rename = "2d2")]
     Periodic,
 }

@@ -4,6 +4,7 @@
 use super::{SetupError, Simulation, VERSION};
 use crate::model::{Averager, Clock};
 use crate::output::diagnostics::Diagnostics;
+use crate::output::periodic::ForceHistory;
 use crate::particles::{Particles, SplitMix64};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -38,6 +39,10 @@ pub struct Checkpoint {
     /// Inflow lanes' travel since their last emission, L (empty without inflows).
     #[serde(default)]
     pub inflow_acc: Vec<f64>,
+    /// Force history of a periodic-flow reference (DFG 2D-2), one sample per step; null
+    /// otherwise. Default: null.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history: Option<ForceHistory>,
 }
 
 impl Simulation {
@@ -85,6 +90,12 @@ impl Simulation {
             ));
         }
         sim.model.injector.acc.clone_from(&cp.inflow_acc);
+        if sim.history.is_some() != cp.history.is_some() {
+            return Err(SetupError::Checkpoint(
+                "the force history does not fit the scene's reference".into(),
+            ));
+        }
+        sim.history.clone_from(&cp.history);
         Ok(sim)
     }
 
@@ -103,6 +114,7 @@ impl Simulation {
             last: self.last,
             wall_s: self.prior_wall_s + self.run_started.map_or(0.0, |s| s.elapsed().as_secs_f64()),
             inflow_acc: self.model.injector.acc.clone(),
+            history: self.history.clone(),
         }
     }
 }

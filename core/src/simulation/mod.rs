@@ -16,8 +16,11 @@ use crate::boundary::Injector;
 use crate::grid::{MacGrid, Unsupported};
 use crate::model::Model;
 use crate::output::diagnostics::Diagnostics;
+use crate::output::fields::FieldSet;
+use crate::output::metrics::dfg_delta_p;
+use crate::output::periodic::ForceHistory;
 use crate::particles::{Particles, SplitMix64};
-use crate::scene::{Scene, SceneError};
+use crate::scene::{DfgCase, Reference, Scene, SceneError};
 use crate::step::Stepper;
 use crate::step::pressure::solver::PressureError;
 use std::time::Instant;
@@ -54,6 +57,9 @@ pub struct Simulation {
     pub(crate) prior_wall_s: f64,
     /// Start of the `run` call in progress.
     pub(crate) run_started: Option<Instant>,
+    /// Force history, one sample per step, kept only for a periodic-flow reference (DFG
+    /// 2D-2: [`crate::output::periodic`]).
+    pub(crate) history: Option<ForceHistory>,
 }
 
 impl Simulation {
@@ -141,6 +147,13 @@ impl Simulation {
             last: None,
             prior_wall_s: 0.0,
             run_started: None,
+            history: matches!(
+                scene.output.reference,
+                Some(Reference::DfgCylinder {
+                    case: DfgCase::Periodic
+                })
+            )
+            .then(ForceHistory::default),
         })
     }
 
@@ -184,6 +197,15 @@ impl Simulation {
     /// record (a record without it keeps the last full record's particle divergence).
     pub(crate) fn step_inner(&mut self, full: bool) -> Result<Diagnostics, StepError> {
         let d = self.stepper.step(&mut self.model, full)?;
+        if let Some(h) = self.history.as_mut() {
+            let p = FieldSet {
+                p: self.model.p.clone(),
+                ..FieldSet::default()
+            };
+            let dp = dfg_delta_p(&self.scene, &self.model.grid, &p);
+            let nan = f64::NAN;
+            h.push(d.t, d.cd.unwrap_or(nan), d.cl.unwrap_or(nan), dp);
+        }
         if full {
             self.last = Some(d);
         } else if let Some(last) = self.last.as_mut() {

@@ -4,7 +4,7 @@
 use super::{Simulation, VERSION};
 use crate::output::diagnostics::{RunSummary, Status};
 use crate::output::fields::{self, CentreSampler, Fields, GridInfo, ProbeResult};
-use crate::output::metrics::reference_metrics;
+use crate::output::metrics::{periodic_dfg_metrics, reference_metrics};
 use crate::output::result::RunResult;
 use std::collections::BTreeMap;
 
@@ -74,6 +74,9 @@ impl Simulation {
         }
         let grid = &self.model.grid;
         m = reference_metrics(&self.scene, grid, &self.output_fields(), &self.fields());
+        if let Some(h) = &self.history {
+            m.extend(periodic_dfg_metrics(&self.scene, h));
+        }
         if self.model.grid.is_open() {
             let q_in = self.model.grid.inflow_flux();
             m.insert("flux_in".into(), q_in);

@@ -32,6 +32,7 @@ cases!(
     "couette-re100",
     "couette-re1000",
     "cylinder-dfg-2d1",
+    "cylinder-dfg-2d2",
     "poiseuille-open-re1250",
     "poiseuille-open-re12_5",
     "poiseuille-re1250",

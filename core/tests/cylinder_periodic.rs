@@ -1,0 +1,75 @@
+//! DFG benchmark 2D-2 (Re 100, periodic vortex shedding; `cases/cylinder-dfg-2d2.json`): the
+//! force history behind the periodic metrics (`output::periodic`) is recorded every step and
+//! survives a checkpoint bit for bit; `measure_2d2` (ignored, minutes) runs the case and prints
+//! the metrics of docs/cylinder-2d2.md: `cargo test --release -p mlemp-core --test
+//! cylinder_periodic -- --ignored --nocapture`.
+
+mod support;
+
+use mlemp_core::simulation::Checkpoint;
+use mlemp_core::{NoMonitor, Simulation, Status};
+use std::time::Instant;
+
+/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`.
+fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
+    let nx = format!("grid.nx={}", 22 * per_d);
+    let ny = format!("grid.ny={}", 41 * per_d / 10);
+    let t = format!("stop.t_end={t_end}");
+    support::case("cylinder-dfg-2d2", &[&nx, &ny, &t])
+}
+
+/// A run stopped at a checkpoint, restored and finished gives the result
+/// (force-history metrics included) of the uninterrupted run bit for bit; the history has one
+/// sample per step.
+#[test]
+fn the_force_history_survives_a_checkpoint() {
+    let s = scene(10, 0.06);
+    let mut whole = Simulation::new(&s).expect("setup");
+    let r = whole.run(&mut NoMonitor);
+    assert_eq!(r.status, Status::Succeeded, "{}", r.message);
+    let cp = whole.checkpoint();
+    let h = cp.history.as_ref().expect("2D-2 keeps a force history");
+    assert_eq!(h.len() as u64, r.steps, "one sample per step");
+    assert!(h.cd.iter().chain(&h.cl).chain(&h.delta_p).all(|x| x.is_finite()));
+
+    let mut first = s.clone();
+    first.stop.max_steps = r.steps / 2;
+    let mut a = Simulation::new(&first).expect("setup");
+    a.run(&mut NoMonitor);
+    // (the server stores checkpoints as MessagePack, bit-exact; a clone stands for that here)
+    let mut back: Checkpoint = a.checkpoint();
+    back.scene.stop.max_steps = s.stop.max_steps;
+    let mut b = Simulation::restore(&back).expect("restore");
+    let rb = b.run(&mut NoMonitor);
+    assert_eq!(rb.steps, r.steps);
+    assert_eq!(b.checkpoint().history, cp.history, "history bit for bit");
+    assert_eq!(b.metrics(), whole.metrics());
+
+    // a steady reference keeps no history
+    let steady = support::case("cylinder-dfg-2d1", &["grid.nx=220", "grid.ny=41"]);
+    let sim = Simulation::new(&steady).expect("setup");
+    assert!(sim.checkpoint().history.is_none());
+}
+
+/// The 2D-2 metrics at 10 and 20 cells per D (printed; docs/cylinder-2d2.md).
+#[test]
+#[ignore = "minutes: cargo test --release -p mlemp-core --test cylinder_periodic -- --ignored"]
+fn measure_2d2() {
+    let per_d: Vec<usize> = std::env::var("MLEMP_PER_D")
+        .ok()
+        .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![10, 20]);
+    let t_end: f64 = std::env::var("MLEMP_T_END")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10.0);
+    for n in per_d {
+        let t0 = Instant::now();
+        let (r, _) = support::run_recorded(&scene(n, t_end));
+        let secs = t0.elapsed().as_secs_f64();
+        println!("{n} per D: {} steps, {secs:.1} s wall", r.steps);
+        for (k, v) in &r.metrics {
+            println!("  {k} = {v:.6}");
+        }
+    }
+}
