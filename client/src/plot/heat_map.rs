@@ -106,12 +106,15 @@ where
             Rectangle::new([(x, y), (x + g.dx, y + g.dy)], c.filled())
         })
     }))?;
-    // the scene's solid rectangles, exactly (cells whose centre is inside are NaN already)
+    // the scene's solids as they are (rectangles, circles, polygons; the staircase cells
+    // whose centre is inside are NaN already), clipped to the domain
+    let (x1, y1) = (g.x0 + g.nx as f64 * g.dx, g.y0 + g.ny as f64 * g.dy);
     chart.draw_series(d.solids.iter().map(|s| {
-        Rectangle::new(
-            [(s[0].max(g.x0), s[1].max(g.y0)), (s[2], s[3])],
-            SOLID_GREY.filled(),
-        )
+        let clipped: Vec<(f64, f64)> = s
+            .iter()
+            .map(|&(x, y)| (x.clamp(g.x0, x1), y.clamp(g.y0, y1)))
+            .collect();
+        Polygon::new(clipped, SOLID_GREY.filled())
     }))?;
     // lines stand out on the dark sequential map in white, on the light diverging one in black
     let ink = if m.cmap == Cmap::Sequential {

@@ -14,10 +14,13 @@
 //!
 //! The diverging maps span +-(95th percentile of |value|) so the lid-corner singularities do not
 //! wash out the rest; the colour bar says so ("clipped") when values lie beyond it.
-//! `--streamlines` draws streamlines ([`streamlines`]) instead of arrows.
+//! `--streamlines` draws streamlines ([`streamlines`]) instead of arrows. Solids are drawn as
+//! they are (circles and polygons, not their staircase); a run with solids gets its force
+//! coefficients against time ([`forces`], from diagnostics.csv) in a strip along the bottom.
 
 pub mod centre_field;
 mod colour;
+pub mod forces;
 mod heat_map;
 mod png;
 mod profiles;
@@ -113,6 +116,7 @@ pub fn default_size(field: FieldChoice) -> (u32, u32) {
 /// Render the plot of run directory `dir` to RGB pixels (`width * height * 3` bytes).
 pub fn render(dir: &Path, width: u32, height: u32, opt: PlotOptions) -> Result<Vec<u8>, String> {
     let (d, profiles) = load(dir)?;
+    let force_series = forces::load(dir);
     let panels = maps(&d, opt.field);
     let lines = if opt.streamlines {
         streamlines::trace(&d.g, &d.u, &d.v, &streamlines::Params::default())
@@ -126,6 +130,15 @@ pub fn render(dir: &Path, width: u32, height: u32, opt: PlotOptions) -> Result<V
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
         let draw = || -> DrawResult<()> {
             root.fill(&WHITE)?;
+            // a run with solids gets its force history in a strip along the bottom
+            let (root, height) = match &force_series {
+                Some(f) => {
+                    let (top, strip) = root.split_vertically(height * 68 / 100);
+                    forces::force_chart(&strip, f)?;
+                    (top, height * 68 / 100)
+                }
+                None => (root.clone(), height),
+            };
             let profile_row = |area: &DrawingArea<_, Shift>, vertical: bool| -> DrawResult<()> {
                 let n = profiles.len().min(3);
                 let areas = if vertical {

@@ -5,6 +5,7 @@ use super::centre_field::{self, CentreGrid};
 use super::profiles::{Profile, probe_profiles};
 use crate::wire;
 use mlemp_api::{RunResult, Scene};
+use mlemp_core::geometry::shape::Shape;
 use serde_json::Value;
 use std::path::Path;
 
@@ -16,7 +17,8 @@ pub struct RunData {
     pub speed: Vec<f64>,
     pub vorticity: Vec<f64>,
     pub p: Vec<f64>,
-    pub solids: Vec<[f64; 4]>,
+    /// Outline of each solid (closed implicitly), L: a circle as a 180-gon.
+    pub solids: Vec<Vec<(f64, f64)>>,
     pub name: String,
     pub t: f64,
     pub averaged: bool,
@@ -32,6 +34,27 @@ fn field(v: &Value, name: &str) -> Vec<f64> {
 fn read(p: &Path) -> Result<Value, String> {
     let t = std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
     serde_json::from_str(&t).map_err(|e| format!("{} is not JSON: {e}", p.display()))
+}
+
+/// Segments of a circle's outline: the chord's sagitta is `r (1 - cos(pi / 180))`, under
+/// 2e-4 r (below a pixel for any circle narrower than 5000 pixels).
+const CIRCLE_SEGMENTS: usize = 180;
+
+/// The outline of a solid as a closed polygon (the last vertex joins the first), L.
+pub fn outline(shape: &Shape) -> Vec<(f64, f64)> {
+    match shape {
+        Shape::Rectangle(r) => vec![(r.x0, r.y0), (r.x1, r.y0), (r.x1, r.y1), (r.x0, r.y1)],
+        Shape::Circle(c) => (0..CIRCLE_SEGMENTS)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / CIRCLE_SEGMENTS as f64;
+                (
+                    c.centre[0] + c.radius * a.cos(),
+                    c.centre[1] + c.radius * a.sin(),
+                )
+            })
+            .collect(),
+        Shape::Polygon(p) => p.vertices.iter().map(|v| (v[0], v[1])).collect(),
+    }
 }
 
 pub fn load(dir: &Path) -> Result<(RunData, Vec<Profile>), String> {
@@ -84,7 +107,7 @@ pub fn load(dir: &Path) -> Result<(RunData, Vec<Profile>), String> {
     }
     let solids = scene
         .as_ref()
-        .map(|s| s.solids.iter().map(|s| [s.x0, s.y0, s.x1, s.y1]).collect())
+        .map(|s| s.solids.iter().map(|s| outline(&s.shape)).collect())
         .unwrap_or_default();
     let profiles = result
         .as_ref()
@@ -109,4 +132,38 @@ pub fn load(dir: &Path) -> Result<(RunData, Vec<Profile>), String> {
         },
         profiles,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mlemp_core::geometry::shape::{Circle, Polygon};
+
+    #[test]
+    fn outlines_follow_the_shapes() {
+        let c = outline(&Shape::Circle(Circle {
+            centre: [0.2, 0.2],
+            radius: 0.05,
+        }));
+        assert_eq!(c.len(), CIRCLE_SEGMENTS);
+        assert!(c
+            .iter()
+            .all(|(x, y)| ((x - 0.2).hypot(y - 0.2) - 0.05).abs() < 1e-15));
+        // the polygon's area equals the circle's to the chord error, 1 - sin(2a)/(2a) ~ 2e-4
+        let area = |pts: &[(f64, f64)]| {
+            0.5 * (0..pts.len())
+                .map(|k| {
+                    let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
+                    a.0 * b.1 - b.0 * a.1
+                })
+                .sum::<f64>()
+        };
+        let disc = std::f64::consts::PI * 0.05 * 0.05;
+        assert!((area(&c) / disc - 1.0).abs() < 2.1e-4, "{}", area(&c) / disc);
+        let tri = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        let p = outline(&Shape::Polygon(Polygon {
+            vertices: tri.clone(),
+        }));
+        assert_eq!(p, vec![(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]);
+    }
 }
