@@ -65,8 +65,24 @@ fn measure_2d2() {
         .unwrap_or(10.0);
     for n in per_d {
         let t0 = Instant::now();
-        let (r, _) = support::run_recorded(&scene(n, t_end));
+        let mut sim = Simulation::new(&scene(n, t_end)).expect("setup");
+        let summary = sim.run(&mut NoMonitor);
         let secs = t0.elapsed().as_secs_f64();
+        assert_eq!(summary.status, Status::Succeeded, "{}", summary.message);
+        let r = sim.result(&summary, None);
+        // the force history, for plotting (t, cd, cl, delta_p per step)
+        if let Some(h) = sim.checkpoint().history {
+            let path = format!(
+                "{}/../target/cylinder-2d2-{n}-per-d-history.csv",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let mut csv = String::from("t,cd,cl,delta_p\n");
+            for k in 0..h.len() {
+                csv.push_str(&format!("{},{},{},{}\n", h.t[k], h.cd[k], h.cl[k], h.delta_p[k]));
+            }
+            std::fs::write(&path, csv).expect("write the history");
+            println!("history: {path}");
+        }
         println!("{n} per D: {} steps, {secs:.1} s wall", r.steps);
         for (k, v) in &r.metrics {
             println!("  {k} = {v:.6}");

@@ -1,5 +1,6 @@
 //! Everything a run reports, and nothing it computes: the per-step record ([`diagnostics`]),
-//! cell-centred fields and probes ([`fields`]), forces on the solids ([`forces`]), every error metric ([`metrics`]), result.json
+//! cell-centred fields and probes ([`fields`]), forces on the solids ([`forces`]), every error metric ([`metrics`]), periodic-flow metrics
+//! ([`periodic`]), point-probe time series ([`point_series`]), result.json
 //! ([`result`]), the NumPy / VTK encodings ([`format`]) and the run directory
 //! ([`run_directory`]). Depends on the scene, grid and particles; never on the step or the run
 //! controller.
@@ -10,6 +11,7 @@ pub mod forces;
 pub mod format;
 pub mod metrics;
 pub mod periodic;
+pub mod point_series;
 pub mod points;
 pub mod result;
 pub mod run_directory;

@@ -6,7 +6,8 @@
 //! time span `[t_first + (t_last - t_first) / 2, t_last]` (a run starts from rest; its first
 //! half holds the onset of shedding). In the window:
 //! - the mean level of the lift is the midrange `m = (max cl + min cl) / 2`;
-//! - the upward crossings of `cl - m` are located by linear interpolation between samples:
+//! - the upward crossings of `cl - m` are located by linear interpolation between samples,
+//!   with hysteresis ([`HYSTERESIS`]: noise about the mean adds no crossing):
 //!   `t_0 < t_1 < ... < t_P`, `P >= 1` whole periods; the frequency is `f = P / (t_P - t_0)`
 //!   and `St = f L / U` (`L`, `U` the reference length and velocity of `output.forces`);
 //! - `cd_max`, `cd_min`, `cl_max`, `cl_min` are the extremes over the last whole period
@@ -22,6 +23,11 @@
 //! Owns: this rule and the history it reads. Must not depend on the step or the run controller.
 
 use serde::{Deserialize, Serialize};
+
+/// Hysteresis of the crossing rule, relative to the lift's range `max cl - min cl` over the
+/// settled window: after a crossing, the lift must fall below `m - HYSTERESIS (max - min)`
+/// before the next upward crossing of `m` counts (a quarter of the half-amplitude).
+pub const HYSTERESIS: f64 = 0.125;
 
 /// One sample per step of the force coefficients and the pressure difference (dimensionless,
 /// and M/(L T^2)), for the periodic metrics; part of the checkpoint.
@@ -104,16 +110,23 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
         return None;
     }
     let m = 0.5 * (lo + hi);
-    // upward crossings of cl - m, as (time, index of the sample after the crossing)
-    let crossings: Vec<(f64, usize)> = (start.max(1)..n)
-        .filter_map(|k| {
-            let (a, b) = (h.cl[k - 1] - m, h.cl[k] - m);
-            (a < 0.0 && b >= 0.0).then(|| {
-                let s = -a / (b - a);
-                (h.t[k - 1] + s * (h.t[k] - h.t[k - 1]), k)
-            })
-        })
-        .collect();
+    // upward crossings of cl - m, as (time, index of the sample after the crossing), with
+    // hysteresis: a crossing counts only once the lift has been below m - band since the last
+    // one, so particle noise about the mean does not add crossings
+    let band = HYSTERESIS * (hi - lo);
+    let mut armed = false;
+    let mut crossings: Vec<(f64, usize)> = Vec::new();
+    for k in start.max(1)..n {
+        let (a, b) = (h.cl[k - 1] - m, h.cl[k] - m);
+        if a < -band {
+            armed = true;
+        }
+        if armed && a < 0.0 && b >= 0.0 {
+            let s = -a / (b - a);
+            crossings.push((h.t[k - 1] + s * (h.t[k] - h.t[k - 1]), k));
+            armed = false;
+        }
+    }
     let periods = crossings.len().checked_sub(1).filter(|&p| p >= 1)?;
     let (t0, _) = crossings[0];
     let (tp, kp) = crossings[periods];
@@ -241,6 +254,23 @@ mod tests {
         let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
         // cl_max grows by 5% per unit time: one period (1/3) apart, ~1.3% of the value
         assert!(m.cl_max_drift > 0.01 && m.cl_max_drift < 0.02, "{m:?}");
+    }
+
+    #[test]
+    fn noise_about_the_mean_adds_no_crossing() {
+        // samples within 0.2 of the mean lift alternate by +-0.25 (a quarter of the
+        // amplitude): each true crossing becomes two or three crossings of the mean, which
+        // the hysteresis counts once
+        let f = 3.0;
+        let mut h = synthetic(f, 1.0 / (60.0 * f), 8.0);
+        for k in 0..h.len() {
+            if (h.cl[k] - 0.01).abs() < 0.2 {
+                h.cl[k] += if k % 2 == 0 { 0.25 } else { -0.25 };
+            }
+        }
+        let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        assert!((m.frequency - f).abs() < 1e-2 * f, "{m:?}");
+        assert!(m.cl_max_drift.abs() < 1e-3, "{m:?}");
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 use crate::output::diagnostics::{Diagnostics, Reason, Status, StopCause};
 use crate::output::fields::ProbeResult;
+use crate::output::point_series::PointSeries;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -32,4 +33,7 @@ pub struct RunResult {
     pub probes: BTreeMap<String, ProbeResult>,
     /// Metrics against the scene's references, by name.
     pub metrics: BTreeMap<String, f64>,
+    /// Point-probe time series (`output.points`; also points.csv). Default: null.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<PointSeries>,
 }

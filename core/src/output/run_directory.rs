@@ -1,6 +1,6 @@
 //! The run directory of DESIGN section 7, as named byte buffers (the caller writes or serves
 //! them): `scene.json`, `result.json`, `diagnostics.csv`, `fields.json`, `fields.vtk`,
-//! `u.npy`, `v.npy`, `p.npy`. One encoder for the local runner and the server, so both produce
+//! `u.npy`, `v.npy`, `p.npy`, and `points.csv` when the scene has point probes. One encoder for the local runner and the server, so both produce
 //! the same files.
 
 use crate::output::diagnostics::Diagnostics;
@@ -9,8 +9,9 @@ use crate::output::format;
 use crate::output::result::RunResult;
 use crate::scene::Scene;
 
-/// File names of a run directory, in the order [`run_directory`] returns them.
-pub const RUN_FILES: [&str; 8] = [
+/// File names of a run directory, in the order [`run_directory`] returns them (`points.csv`
+/// only for a scene with point probes).
+pub const RUN_FILES: [&str; 9] = [
     "scene.json",
     "result.json",
     "diagnostics.csv",
@@ -19,6 +20,7 @@ pub const RUN_FILES: [&str; 8] = [
     "u.npy",
     "v.npy",
     "p.npy",
+    "points.csv",
 ];
 
 /// diagnostics.csv: the header and one row per record.
@@ -63,6 +65,9 @@ pub fn run_directory(
     ];
     for (file, name) in [("u.npy", "u"), ("v.npy", "v"), ("p.npy", "p")] {
         out.push((file, format::field_npy(fields, name).unwrap_or_default()));
+    }
+    if let Some(points) = &result.points {
+        out.push(("points.csv", points.csv().into_bytes()));
     }
     out
 }

@@ -43,7 +43,7 @@ pub use error::SceneError;
 pub(crate) use error::err;
 pub use fluid::Fluid;
 pub use initial::{Initial, Vortex};
-pub use output::{DfgCase, Forces, Output, Probe, Reference};
+pub use output::{DfgCase, Forces, Output, PointProbe, Probe, Reference};
 pub use overrides::apply_override;
 pub use schemes::{
     EPS_SERIES_RADIUS, EpsSpec, G2pScheme, P2gScheme, PressureSplit, Schemes, TransferScheme,

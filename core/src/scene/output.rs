@@ -17,6 +17,20 @@ pub struct Probe {
     pub n: usize,
 }
 
+/// A point probe: p, u and v at `at` every reported step (points.csv columns `p_{name}`,
+/// `u_{name}`, `v_{name}`; a point within 1.5 cells of a solid, on it or inside it is
+/// evaluated by linear extrapolation along the surface normal from two fluid samples, 1.5 and 3
+/// cells out, to its own distance, or to the surface point when on or inside).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct PointProbe {
+    /// Point name: letters, digits and `_` (it names the columns), unique.
+    pub name: String,
+    /// Position [x, y], L (inside the domain).
+    pub at: [f64; 2],
+}
+
 /// A published or analytic reference the run is compared against (metrics in result.json).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
@@ -90,6 +104,8 @@ pub struct Output {
     pub every: u64,
     /// Line probes. Default: none.
     pub probes: Vec<Probe>,
+    /// Point probes, sampled every reported step into points.csv. Default: none.
+    pub points: Vec<PointProbe>,
     /// When set, the fields written are the mean over consecutive windows of this length (T),
     /// the last complete one at the end; steady state is judged on the window means. Default: null.
     pub average_over: Option<f64>,
@@ -105,6 +121,7 @@ impl Default for Output {
         Output {
             every: 50,
             probes: Vec::new(),
+            points: Vec::new(),
             average_over: None,
             reference: None,
             forces: None,

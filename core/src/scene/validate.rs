@@ -10,6 +10,9 @@ use super::error::{SceneError, err};
 use super::magnitude;
 use super::{Boundary, EPS_SERIES_RADIUS, EpsSpec, MAX_CELLS, Reference, Scene, Side, Vortex};
 
+/// Most point probes a scene may name (each adds three columns to points.csv).
+pub const MAX_POINTS: usize = 256;
+
 impl Scene {
     /// All problems of the scene (empty when it can be run): the field rules, then
     /// [`compat::RULES`] and [`magnitude::RULES`].
@@ -232,6 +235,46 @@ impl Scene {
                         pt,
                     ));
                 }
+            }
+        }
+        let mut point_names: Vec<&str> = Vec::new();
+        if self.output.points.len() > MAX_POINTS {
+            e.push(err(
+                "/output/points",
+                format!("at most {MAX_POINTS} point probes"),
+                self.output.points.len(),
+            ));
+        }
+        for (i, p) in self.output.points.iter().enumerate() {
+            let base = format!("/output/points/{i}");
+            let word = !p.name.is_empty()
+                && p.name.len() <= 64
+                && p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !word {
+                e.push(err(
+                    format!("{base}/name"),
+                    "must be 1-64 letters, digits or `_` (it names the columns p_NAME, u_NAME, v_NAME)",
+                    &p.name,
+                ));
+            } else if point_names.contains(&p.name.as_str()) {
+                e.push(err(
+                    format!("{base}/name"),
+                    "point names must be unique",
+                    &p.name,
+                ));
+            }
+            point_names.push(&p.name);
+            let inside = fin2(p.at)
+                && p.at[0] >= 0.0
+                && p.at[0] <= self.domain.width
+                && p.at[1] >= 0.0
+                && p.at[1] <= self.domain.height;
+            if !inside {
+                e.push(err(
+                    format!("{base}/at"),
+                    "point must lie inside the domain",
+                    p.at,
+                ));
             }
         }
         if let Some(Reference::Ghia1982 { re }) = self.output.reference

@@ -5,6 +5,7 @@ use super::{SetupError, Simulation, VERSION};
 use crate::model::{Averager, Clock};
 use crate::output::diagnostics::Diagnostics;
 use crate::output::periodic::ForceHistory;
+use crate::output::point_series::PointSeries;
 use crate::particles::{Particles, SplitMix64};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -43,6 +44,9 @@ pub struct Checkpoint {
     /// otherwise. Default: null.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub history: Option<ForceHistory>,
+    /// Point-probe samples so far (null without `output.points`). Default: null.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<PointSeries>,
 }
 
 impl Simulation {
@@ -96,6 +100,15 @@ impl Simulation {
             ));
         }
         sim.history.clone_from(&cp.history);
+        match (&sim.points, &cp.points) {
+            (None, None) => {}
+            (Some(a), Some(b)) if a.names == b.names => sim.points.clone_from(&cp.points),
+            _ => {
+                return Err(SetupError::Checkpoint(
+                    "the point series does not fit the scene's points".into(),
+                ));
+            }
+        }
         Ok(sim)
     }
 
@@ -115,6 +128,7 @@ impl Simulation {
             wall_s: self.prior_wall_s + self.run_started.map_or(0.0, |s| s.elapsed().as_secs_f64()),
             inflow_acc: self.model.injector.acc.clone(),
             history: self.history.clone(),
+            points: self.points.clone(),
         }
     }
 }

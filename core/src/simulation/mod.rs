@@ -19,6 +19,7 @@ use crate::output::diagnostics::Diagnostics;
 use crate::output::fields::FieldSet;
 use crate::output::metrics::dfg_delta_p;
 use crate::output::periodic::ForceHistory;
+use crate::output::point_series::PointSeries;
 use crate::particles::{Particles, SplitMix64};
 use crate::scene::{DfgCase, Reference, Scene, SceneError};
 use crate::step::Stepper;
@@ -60,6 +61,8 @@ pub struct Simulation {
     /// Force history, one sample per step, kept only for a periodic-flow reference (DFG
     /// 2D-2: [`crate::output::periodic`]).
     pub(crate) history: Option<ForceHistory>,
+    /// Point-probe samples, one row per reported record (None without `output.points`).
+    pub(crate) points: Option<PointSeries>,
 }
 
 impl Simulation {
@@ -154,6 +157,7 @@ impl Simulation {
                 })
             )
             .then(ForceHistory::default),
+            points: PointSeries::for_scene(scene),
         })
     }
 
@@ -216,6 +220,20 @@ impl Simulation {
             self.last = Some(d);
         }
         Ok(d)
+    }
+
+    /// Sample the point probes for the record `d` (no-op without `output.points`): called for
+    /// every reported record, so points.csv has the rows of diagnostics.csv.
+    pub(crate) fn record_points(&mut self, d: &Diagnostics) {
+        if let Some(series) = self.points.as_mut() {
+            let m = &self.model;
+            series.record(&self.scene, &m.grid, d.step, d.t, [&m.u, &m.v, &m.p]);
+        }
+    }
+
+    /// The point-probe series so far (None without `output.points`).
+    pub fn point_series(&self) -> Option<&PointSeries> {
+        self.points.as_ref()
     }
 
     /// Advance one step (all diagnostics computed).

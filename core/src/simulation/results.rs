@@ -107,6 +107,7 @@ impl Simulation {
             last: self.last,
             probes: if ok { self.probes() } else { BTreeMap::new() },
             metrics: if ok { self.metrics() } else { BTreeMap::new() },
+            points: self.points.clone(),
         }
     }
 }

@@ -139,6 +139,7 @@ impl Simulation {
                         self.last = Some(d);
                     }
                     if report || done_time || steady {
+                        self.record_points(&d);
                         monitor.on_record(&d);
                     }
                     monitor.after_step(self);

@@ -91,6 +91,7 @@ pub(super) fn synthetic_result(
         last: job.last,
         probes: BTreeMap::new(),
         metrics: BTreeMap::new(),
+        points: None,
     }
 }
 

@@ -490,7 +490,7 @@ pub async fn files(
 /// `mlemp-client run` writes for the same scene.
 #[utoipa::path(
     get, path = "/v1/jobs/{id}/files/{name}", tag = "outputs",
-    params(("id" = String, Path, description = "Job id"), ("name" = String, Path, description = "scene.json | result.json | diagnostics.csv | fields.json | fields.vtk | u.npy | v.npy | p.npy")),
+    params(("id" = String, Path, description = "Job id"), ("name" = String, Path, description = "scene.json | result.json | diagnostics.csv | fields.json | fields.vtk | u.npy | v.npy | p.npy | points.csv (scenes with output.points)")),
     responses(
         (status = 200, description = "The file", content((Object = "application/json"), (String = "text/csv"), (String = "application/x-vtk"), (Vec<u8> = "application/x-npy"))),
         (status = 404, description = "No such job or file", body = Problem, content_type = "application/problem+json"),
