@@ -56,6 +56,9 @@ pub enum ErrorCode {
     ShuttingDown,
     /// 503: the server holds its maximum number of connections.
     TooManyConnections,
+    /// 503: the job store (the shared database) cannot be reached right now; nothing was
+    /// changed (see `Retry-After`).
+    StoreUnavailable,
     /// 500: a server bug; details are in the server log, never in the answer.
     Internal,
 }
@@ -88,6 +91,7 @@ impl ErrorCode {
             ErrorCode::QueueFull => "queue_full",
             ErrorCode::ShuttingDown => "shutting_down",
             ErrorCode::TooManyConnections => "too_many_connections",
+            ErrorCode::StoreUnavailable => "store_unavailable",
             ErrorCode::Internal => "internal",
         }
     }
@@ -153,6 +157,7 @@ mod tests {
             ErrorCode::IdempotencyKeyReused,
             ErrorCode::CorruptResult,
             ErrorCode::TooManyConnections,
+            ErrorCode::StoreUnavailable,
         ] {
             assert_eq!(serde_json::to_value(c).unwrap(), c.as_str());
         }

@@ -90,6 +90,10 @@ pub struct Config {
     /// long after its worker's last heartbeat (every third of it).
     #[arg(long, env = "MLEMP_LEASE_MS", default_value_t = 15_000, global = true)]
     pub lease_ms: u64,
+    /// Base of the retry backoff after a lost lease, ms: a job whose worker stopped is claimed
+    /// again `backoff * 2^(takeovers so far)` after its lease ran out. Default: lease / 10.
+    #[arg(long, env = "MLEMP_RETRY_BACKOFF_MS", global = true)]
+    pub retry_backoff_ms: Option<u64>,
     /// Role of this process. Default: an API node (HTTP + websocket, with `--workers` workers).
     #[command(subcommand)]
     pub role: Option<Role>,
@@ -142,6 +146,7 @@ impl Config {
             checkpoint_every: 200,
             store: None,
             lease_ms: 15_000,
+            retry_backoff_ms: None,
             role: None,
             max_body_bytes: 1 << 20,
             max_cells: DEFAULT_MAX_CELLS,

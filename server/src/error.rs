@@ -84,6 +84,19 @@ impl ApiError {
         e
     }
 
+    /// The store cannot be reached (database down or cut off): log the cause, answer 503
+    /// `store_unavailable` with `Retry-After: 2`.
+    pub fn store_unavailable(cause: &str) -> Self {
+        tracing::warn!(error = %cause, "store unavailable");
+        let mut e = Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            ErrorCode::StoreUnavailable,
+            "the job store cannot be reached right now; nothing was changed: retry later",
+        );
+        e.retry_after = Some(2);
+        e
+    }
+
     /// Log the cause, answer a generic 500.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");
@@ -115,6 +128,7 @@ impl From<crate::store::StoreError> for ApiError {
     fn from(e: crate::store::StoreError) -> Self {
         match e {
             crate::store::StoreError::Corrupt(what) => ApiError::corrupt(&what),
+            crate::store::StoreError::Unavailable(cause) => ApiError::store_unavailable(&cause),
             other => ApiError::internal(other),
         }
     }

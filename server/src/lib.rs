@@ -142,8 +142,11 @@ async fn open_jobs(cfg: &Config) -> Result<Arc<JobManager>, StartError> {
         panic_after_step: None,
         keep_finished: cfg.keep_finished,
     };
-    let lease =
+    let mut lease =
         jobs::LeaseConfig::with_lease(std::time::Duration::from_millis(cfg.lease_ms.max(3)));
+    if let Some(ms) = cfg.retry_backoff_ms {
+        lease.retry_backoff = std::time::Duration::from_millis(ms);
+    }
     let c = cfg.clone();
     tokio::task::spawn_blocking(move || -> Result<_, store::StoreError> {
         let store = open_store(&c)?;

@@ -6,6 +6,9 @@
 //! it is installed but not running). Needs `psql` and a built `mlemp-server` binary beside the
 //! test executable (`cargo build -p mlemp-server`; `cargo test --workspace` builds it).
 
+use crate::{csv_sans_timing, local_run, result_sans_timing};
+use futures_util::StreamExt;
+use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -87,16 +90,22 @@ impl Drop for TestDb {
     }
 }
 
-/// The `mlemp-server` binary beside the test executable.
+/// The `mlemp-server` binary beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
+/// (for a target directory that other builds share).
 ///
 /// # Panics
 /// It is not built.
 pub fn server_binary() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    let dir = exe
-        .parent()
-        .and_then(|deps| deps.parent())
-        .expect("target/<profile>");
+    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => {
+            let exe = std::env::current_exe().expect("test executable");
+            exe.parent()
+                .and_then(|deps| deps.parent())
+                .expect("target/<profile>")
+                .to_path_buf()
+        }
+    };
     let bin = dir.join(format!("mlemp-server{}", std::env::consts::EXE_SUFFIX));
     assert!(
         bin.is_file(),
@@ -240,5 +249,190 @@ impl Proc {
 impl Drop for Proc {
     fn drop(&mut self) {
         self.kill9();
+    }
+}
+
+/// An HTTP client (rustls provider installed once).
+#[allow(deprecated)]
+pub fn http() -> reqwest::Client {
+    let _ = rustls::crypto::ring::default_provider().install_default();
+    reqwest::Client::new()
+}
+
+/// GET `url`: status and JSON body (null when not JSON).
+pub async fn get_json(http: &reqwest::Client, url: &str) -> (u16, Value) {
+    let r = http.get(url).send().await.expect("GET");
+    let s = r.status().as_u16();
+    (s, r.json().await.unwrap_or(Value::Null))
+}
+
+/// GET `url`, which must answer 200: its body.
+pub async fn get_bytes(http: &reqwest::Client, url: &str) -> Vec<u8> {
+    let r = http.get(url).send().await.expect("GET");
+    assert_eq!(r.status().as_u16(), 200, "{url}");
+    r.bytes().await.expect("body").to_vec()
+}
+
+/// Submit `scene` to `node`, which must accept it (202): the job id.
+pub async fn submit(http: &reqwest::Client, node: &Proc, scene: &Value) -> String {
+    let r = http
+        .post(node.url("/v1/jobs"))
+        .json(scene)
+        .send()
+        .await
+        .expect("POST");
+    let s = r.status().as_u16();
+    let v: Value = r.json().await.expect("job");
+    assert_eq!(s, 202, "{v}");
+    v["id"].as_str().expect("id").to_string()
+}
+
+/// Poll `node` until job `id` is final (at most `secs`): its record.
+pub async fn wait_final(http: &reqwest::Client, node: &Proc, id: &str, secs: u64) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let (s, j) = get_json(http, &node.url(&format!("/v1/jobs/{id}"))).await;
+        assert_eq!(s, 200, "{j}");
+        if ["succeeded", "failed", "cancelled"].contains(&j["status"].as_str().unwrap_or("")) {
+            return j;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(secs),
+            "{id} not finished after {secs} s: {j}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+/// The run-directory files and binary outputs of a finished job on `node` equal the local run
+/// (timing fields aside).
+pub async fn assert_matches_local(http: &reqwest::Client, node: &Proc, id: &str, scene: &Value) {
+    let (local, particles) = local_run(scene);
+    for (name, bytes) in &local {
+        let got = get_bytes(http, &node.url(&format!("/v1/jobs/{id}/files/{name}"))).await;
+        match *name {
+            "result.json" => assert_eq!(result_sans_timing(&got), result_sans_timing(bytes)),
+            "diagnostics.csv" => assert_eq!(csv_sans_timing(&got), csv_sans_timing(bytes)),
+            _ => assert!(got == *bytes, "{id}: {name} differs from the local run"),
+        }
+    }
+    let npy = get_bytes(
+        http,
+        &node.url(&format!("/v1/jobs/{id}/particles?format=npy")),
+    )
+    .await;
+    let mut local_npy = Vec::new();
+    for i in 0..particles.len() {
+        for v in [
+            particles.x[i],
+            particles.y[i],
+            particles.u[i],
+            particles.v[i],
+        ] {
+            local_npy.push(v.to_bits());
+        }
+    }
+    let hlen = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+    let got: Vec<u64> = npy[10 + hlen..]
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    assert!(
+        got == local_npy,
+        "{id}: particles differ from the local run"
+    );
+}
+
+/// Stop every connection to `db` and refuse new ones: the database is down for its clients
+/// (other databases on the server are untouched, so tests running beside this one go on).
+pub fn cut(db: &TestDb) {
+    psql(
+        "postgres",
+        &format!("ALTER DATABASE {} WITH ALLOW_CONNECTIONS false", db.name),
+    );
+    psql(
+        "postgres",
+        &format!(
+            "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE datname = '{}'",
+            db.name
+        ),
+    );
+}
+
+/// Let clients connect to `db` again (after [`cut`]).
+pub fn restore(db: &TestDb) {
+    psql(
+        "postgres",
+        &format!("ALTER DATABASE {} WITH ALLOW_CONNECTIONS true", db.name),
+    );
+}
+
+/// A job's websocket on an API node.
+pub type Socket =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// Open the websocket of job `id` on `node`.
+pub async fn open_events(node: &Proc, id: &str) -> Socket {
+    let url = node
+        .url(&format!("/v1/jobs/{id}/events"))
+        .replacen("http://", "ws://", 1);
+    tokio_tungstenite::connect_async(url)
+        .await
+        .expect("websocket connects")
+        .0
+}
+
+/// What a websocket delivered: the events (JSON) and the close code (None: the connection
+/// ended without a close frame).
+pub struct Stream {
+    /// Every text event, in order.
+    pub events: Vec<Value>,
+    /// The close frame's code.
+    pub close: Option<u16>,
+}
+
+impl Stream {
+    /// The events of type `ty`.
+    pub fn of(&self, ty: &str) -> Vec<&Value> {
+        self.events.iter().filter(|e| e["type"] == ty).collect()
+    }
+}
+
+/// Read `ws` until it closes or ends, or (when `stop` says so for an event) right after that
+/// event; at most `secs`.
+pub async fn read_events(
+    ws: &mut Socket,
+    secs: u64,
+    mut stop: impl FnMut(&Value) -> bool,
+) -> Stream {
+    use tokio_tungstenite::tungstenite::Message;
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    let mut out = Stream {
+        events: Vec::new(),
+        close: None,
+    };
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let m = tokio::time::timeout(left, ws.next())
+            .await
+            .unwrap_or_else(|_| {
+                panic!("websocket not done after {secs} s: {:?}", out.events.last())
+            });
+        match m {
+            None | Some(Err(_)) => return out,
+            Some(Ok(Message::Text(t))) => {
+                let v: Value = serde_json::from_str(t.as_str()).expect("event JSON");
+                let done = stop(&v);
+                out.events.push(v);
+                if done {
+                    return out;
+                }
+            }
+            Some(Ok(Message::Close(f))) => {
+                out.close = f.map(|f| u16::from(f.code));
+                return out;
+            }
+            Some(Ok(_)) => {}
+        }
     }
 }

@@ -4,96 +4,12 @@
 //! the other, which resumes from the checkpoint and produces the uninterrupted run's fields bit
 //! for bit, with the job completed exactly once. Fails (never skips) without a database.
 
-use mlemp_tests::postgres::{Proc, TestDb};
-use mlemp_tests::{THREADS, cavity, csv_sans_timing, local_run, result_sans_timing};
+use mlemp_tests::postgres::{
+    Proc, TestDb, assert_matches_local, get_json, http, submit, wait_final,
+};
+use mlemp_tests::{THREADS, cavity};
 use serde_json::Value;
 use std::time::{Duration, Instant};
-
-#[allow(deprecated)]
-fn http() -> reqwest::Client {
-    let _ = rustls::crypto::ring::default_provider().install_default();
-    reqwest::Client::new()
-}
-
-async fn get_json(http: &reqwest::Client, url: &str) -> (u16, Value) {
-    let r = http.get(url).send().await.expect("GET");
-    let s = r.status().as_u16();
-    (s, r.json().await.unwrap_or(Value::Null))
-}
-
-async fn get_bytes(http: &reqwest::Client, url: &str) -> Vec<u8> {
-    let r = http.get(url).send().await.expect("GET");
-    assert_eq!(r.status().as_u16(), 200, "{url}");
-    r.bytes().await.expect("body").to_vec()
-}
-
-async fn submit(http: &reqwest::Client, node: &Proc, scene: &Value) -> String {
-    let r = http
-        .post(node.url("/v1/jobs"))
-        .json(scene)
-        .send()
-        .await
-        .expect("POST");
-    let s = r.status().as_u16();
-    let v: Value = r.json().await.expect("job");
-    assert_eq!(s, 202, "{v}");
-    v["id"].as_str().expect("id").to_string()
-}
-
-async fn wait_final(http: &reqwest::Client, node: &Proc, id: &str, secs: u64) -> Value {
-    let t0 = Instant::now();
-    loop {
-        let (s, j) = get_json(http, &node.url(&format!("/v1/jobs/{id}"))).await;
-        assert_eq!(s, 200, "{j}");
-        if ["succeeded", "failed", "cancelled"].contains(&j["status"].as_str().unwrap_or("")) {
-            return j;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(secs),
-            "{id} not finished after {secs} s: {j}"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-}
-
-/// The run-directory files and binary outputs of a finished job on `node` equal the local run
-/// (timing fields aside).
-async fn assert_matches_local(http: &reqwest::Client, node: &Proc, id: &str, scene: &Value) {
-    let (local, particles) = local_run(scene);
-    for (name, bytes) in &local {
-        let got = get_bytes(http, &node.url(&format!("/v1/jobs/{id}/files/{name}"))).await;
-        match *name {
-            "result.json" => assert_eq!(result_sans_timing(&got), result_sans_timing(bytes)),
-            "diagnostics.csv" => assert_eq!(csv_sans_timing(&got), csv_sans_timing(bytes)),
-            _ => assert!(got == *bytes, "{id}: {name} differs from the local run"),
-        }
-    }
-    let npy = get_bytes(
-        http,
-        &node.url(&format!("/v1/jobs/{id}/particles?format=npy")),
-    )
-    .await;
-    let mut local_npy = Vec::new();
-    for i in 0..particles.len() {
-        for v in [
-            particles.x[i],
-            particles.y[i],
-            particles.u[i],
-            particles.v[i],
-        ] {
-            local_npy.push(v.to_bits());
-        }
-    }
-    let hlen = u16::from_le_bytes([npy[8], npy[9]]) as usize;
-    let got: Vec<u64> = npy[10 + hlen..]
-        .chunks_exact(8)
-        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
-    assert!(
-        got == local_npy,
-        "{id}: particles differ from the local run"
-    );
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_api_nodes_two_workers_twenty_jobs_match_local_runs() {

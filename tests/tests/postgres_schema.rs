@@ -27,7 +27,7 @@ fn an_older_schema_is_migrated_and_its_jobs_survive() {
     assert_eq!(store.schema_version().unwrap(), SCHEMA_VERSION);
     assert_eq!(
         db.sql("SELECT string_agg(version::text, ',' ORDER BY version) FROM mlemp_schema"),
-        "1,2"
+        "1,2,3"
     );
     let job = store.get_job("j1").unwrap().expect("the v1 job");
     assert_eq!(job.name, "old");
@@ -35,21 +35,21 @@ fn an_older_schema_is_migrated_and_its_jobs_survive() {
         store.get_scene("j1").unwrap().as_deref(),
         Some(&b"scene"[..])
     );
-    // the migrated job is claimable through the v2 lease columns
+    // the migrated job is claimable through the v2 lease columns (and the v3 counters)
     let c = store
-        .claim(std::time::Duration::from_secs(5))
+        .claim(std::time::Duration::from_secs(5), std::time::Duration::ZERO)
         .unwrap()
         .expect("claim");
     assert_eq!((c.job.id.as_str(), c.attempts), ("j1", 1));
     assert!(
         store
-            .claim(std::time::Duration::from_secs(5))
+            .claim(std::time::Duration::from_secs(5), std::time::Duration::ZERO)
             .unwrap()
             .is_none()
     );
     // opening again is a no-op
     drop(PgStore::open(&db.url).expect("reopen"));
-    assert_eq!(db.sql("SELECT count(*) FROM mlemp_schema"), "2");
+    assert_eq!(db.sql("SELECT count(*) FROM mlemp_schema"), "3");
 }
 
 #[test]

@@ -8,13 +8,18 @@ use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Jobs kept in flight on a server by default: enough to keep 16 workers busy.
+pub const REMOTE_IN_FLIGHT: usize = 16;
+
 #[derive(Args)]
 pub struct StudyArgs {
     /// Study file (JSON; format in cases/studies/README.md).
     pub study: PathBuf,
-    /// Variants run at the same time (local child processes, or jobs in flight with --server).
-    #[arg(long, short, default_value_t = 1)]
-    pub jobs: usize,
+    /// Variants run at the same time: local child processes (default 1), or jobs in flight with
+    /// --server (default 16, so the variants spread over all the workers sharing the server's
+    /// queue; a full queue's 429 is retried).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
     /// Output directory. Default: runs/studies/<study name>.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
@@ -60,7 +65,12 @@ pub fn study(a: &StudyArgs) -> ExitCode {
             return ExitCode::from(http::code::INVALID);
         }
     };
-    if a.jobs == 0 || a.threads == 0 {
+    let jobs = a.jobs.unwrap_or(if a.server.is_some() {
+        REMOTE_IN_FLIGHT
+    } else {
+        1
+    });
+    if jobs == 0 || a.threads == 0 {
         eprintln!("error: --jobs and --threads must be at least 1");
         return ExitCode::from(http::code::INVALID);
     }
@@ -114,7 +124,7 @@ pub fn study(a: &StudyArgs) -> ExitCode {
         "study {}: {} variant(s), {} at a time -> {}",
         study.name,
         variants.len(),
-        a.jobs,
+        jobs,
         out.display()
     );
     let (rows, info) = match &a.server {
@@ -124,10 +134,10 @@ pub fn study(a: &StudyArgs) -> ExitCode {
                 return ExitCode::from(http::code::OTHER);
             }
             (
-                local::run_all_local(&study, &variants, &runs, a.jobs, a.threads),
+                local::run_all_local(&study, &variants, &runs, jobs, a.threads),
                 report::RunInfo {
                     runner: "local".into(),
-                    jobs: a.jobs,
+                    jobs,
                     threads: Some(a.threads),
                     out: out.clone(),
                 },
@@ -138,12 +148,12 @@ pub fn study(a: &StudyArgs) -> ExitCode {
                 server: url.clone(),
                 token: a.token.clone(),
             };
-            match remote::run_all_remote(&srv, &study, &variants, &runs, a.jobs, make_runs) {
+            match remote::run_all_remote(&srv, &study, &variants, &runs, jobs, make_runs) {
                 Ok(r) => (
                     r,
                     report::RunInfo {
                         runner: format!("server {url}"),
-                        jobs: a.jobs,
+                        jobs,
                         threads: None,
                         out: out.clone(),
                     },

@@ -53,7 +53,7 @@ impl JobManager {
             ],
         };
         files.sort_by(|a, b| a.0.cmp(&b.0));
-        self.store.finish_job(&job, &files)?;
+        self.store_final(&job, &files)?;
         lock(&self.inner).live.remove(&live.id);
         if let (Some(start), Some(end)) = (job.started_ms, job.finished_ms) {
             let mut st = lock(&self.stats);
@@ -67,6 +67,25 @@ impl JobManager {
             tracing::warn!(error = %e, "pruning finished jobs failed");
         }
         Ok(())
+    }
+}
+
+impl JobManager {
+    /// Store a final result; while the database is unavailable, hold it and retry with a
+    /// doubling backoff (the job's lease may expire meanwhile: then another worker resumes it
+    /// from its checkpoint and this write is refused). Gives up when the manager stops.
+    fn store_final(&self, job: &JobRecord, files: &[(String, Vec<u8>)]) -> Result<(), StoreError> {
+        let mut wait = std::time::Duration::from_millis(50);
+        loop {
+            match self.store.finish_job(job, files) {
+                Err(e) if e.is_unavailable() && !lock(&self.inner).stopping => {
+                    tracing::warn!(job = %job.id, error = %e, retry_in_ms = wait.as_millis() as u64, "storing the result failed; holding it");
+                    std::thread::sleep(wait);
+                    wait = super::shared::next_backoff(wait);
+                }
+                r => return r,
+            }
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 use super::frames;
 use super::lock;
 use crate::record::{Event, JobRecord};
+use crate::store::{RemoteEvent, Store};
 use crate::time::now_ms;
 use mlemp_core::particles::Particles;
 use mlemp_core::{CancelToken, Diagnostics, Fields};
@@ -16,7 +17,7 @@ use tokio::sync::{Notify, broadcast};
 /// further behind is resynced with a snapshot).
 const EVENT_CAPACITY: usize = 64;
 /// Diagnostics records a snapshot event carries.
-const RECENT: usize = 32;
+pub(super) const RECENT: usize = 32;
 
 /// An event message as sent on a job's broadcast channel (JSON text, serialised once).
 #[derive(Debug, Clone)]
@@ -60,6 +61,8 @@ pub struct Live {
     pub(super) snapshot_ready: Notify,
     /// The latest live field frame (websocket subscribers).
     pub frames: Arc<frames::Frames>,
+    /// A shared store that relays this job's events to the other nodes (None: local only).
+    relay: Option<Arc<dyn Store>>,
 }
 
 #[derive(Debug)]
@@ -71,6 +74,11 @@ pub(super) struct LiveState {
 
 impl Live {
     pub(super) fn new(job: JobRecord) -> Arc<Live> {
+        Self::relayed(job, None)
+    }
+
+    /// A live job whose events `relay` (a shared store) also publishes to the other nodes.
+    pub(super) fn relayed(job: JobRecord, relay: Option<Arc<dyn Store>>) -> Arc<Live> {
         let (events, _) = broadcast::channel(EVENT_CAPACITY);
         Arc::new(Live {
             id: job.id.clone(),
@@ -85,7 +93,16 @@ impl Live {
             want_snapshot: AtomicBool::new(false),
             snapshot_ready: Notify::new(),
             frames: Arc::default(),
+            relay,
         })
+    }
+
+    /// Send an event to this node's subscribers and, on a shared store, to the other nodes'.
+    pub(super) fn emit(&self, m: Msg) {
+        if let Some(q) = self.relay.as_ref().and_then(|s| s.shared()) {
+            q.publish(&self.id, &m.text, m.is_final);
+        }
+        let _ = self.events.send(m);
     }
 
     /// The current record.
@@ -100,7 +117,7 @@ impl Live {
         f(&mut st.job);
         let job = st.job.clone();
         let is_final = job.status.is_final();
-        let _ = self.events.send(msg(
+        self.emit(msg(
             &Event::State {
                 job: job.view(now_ms()),
             },
@@ -131,10 +148,24 @@ impl Live {
 
 /// What a websocket subscriber gets.
 pub enum Subscription {
-    /// The job is queued or running: follow its events.
+    /// The job is queued or running here: follow its events.
     Live(Arc<Live>),
+    /// The job is queued, or running on another node (shared store): its stored state, then
+    /// the events that node relays.
+    Remote(Box<Remote>),
     /// The job has finished: its stored record.
     Finished(Box<JobRecord>),
+}
+
+/// A job followed through the shared store: the snapshot as stored (the record and records as
+/// of the running node's last checkpoint), then the events its node publishes.
+pub struct Remote {
+    /// The stored record.
+    pub job: JobRecord,
+    /// The last stored diagnostics records (at most 32).
+    pub recent: Vec<Diagnostics>,
+    /// The events other nodes publish for the job (subscribed before `job` was read).
+    pub rx: broadcast::Receiver<RemoteEvent>,
 }
 
 /// Where a job's fields come from.

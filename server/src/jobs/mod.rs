@@ -8,11 +8,12 @@ pub mod frames;
 mod live;
 pub use crate::record as model;
 mod recovery;
+mod remote;
 pub mod shared;
 mod worker;
 
 pub use codec::{fnv1a, from_msgpack, to_msgpack};
-pub use live::{FieldSource, Live, Msg, Snapshot, Subscription};
+pub use live::{FieldSource, Live, Msg, Remote, Snapshot, Subscription};
 pub use shared::LeaseConfig;
 
 use crate::config::Retention;
@@ -22,7 +23,7 @@ use finish::{job_done, synthetic_result};
 use mlemp_core::Scene;
 use model::{JobRecord, JobStatus, Progress};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -123,6 +124,8 @@ pub struct JobManager {
     /// Stops the heartbeat thread (after the workers have stopped).
     hb_stop: AtomicBool,
     heartbeat: Mutex<Option<std::thread::JoinHandle<()>>>,
+    /// Solver steps done by this process's workers since it started (`/metrics`).
+    steps: AtomicU64,
 }
 
 impl std::fmt::Debug for JobManager {
@@ -198,6 +201,7 @@ impl JobManager {
             lease,
             hb_stop: AtomicBool::new(false),
             heartbeat: Mutex::new(None),
+            steps: AtomicU64::new(0),
         });
         mgr.prune()?;
         let workers = if shared {
@@ -518,20 +522,6 @@ impl JobManager {
             q.request_cancel(id)?;
         }
         self.store.get_job(id)
-    }
-
-    /// A websocket subscription.
-    ///
-    /// # Errors
-    /// Store failures.
-    pub fn subscribe(&self, id: &str) -> Result<Option<Subscription>, StoreError> {
-        if let Some(l) = self.live(id) {
-            return Ok(Some(Subscription::Live(l)));
-        }
-        Ok(self
-            .store
-            .get_job(id)?
-            .map(|j| Subscription::Finished(Box::new(j))))
     }
 
     /// Fields of a job: stored for finished jobs, a fresh snapshot (taken after the next step)

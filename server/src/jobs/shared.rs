@@ -2,10 +2,15 @@
 //! jobs with a lease, renewing the leases by heartbeat, and taking over a job whose worker
 //! stopped (it resumes from its last checkpoint, as after a restart: see `recovery`).
 //!
-//! Retries: a job whose worker vanished is claimed again when its lease expires, at most
-//! [`MAX_ATTEMPTS`] times in all; after that it fails with reason `internal`. A job that ended
-//! (succeeded, failed as diverged or invalid, cancelled) is final and never claimed again, so
-//! deterministic failures are not retried.
+//! Retries: a job whose worker vanished (an infrastructure failure) is claimed again once its
+//! lease has expired and a backoff has passed, `retry_backoff * 2^(attempts - 1)` after the
+//! lease ran out, at most [`MAX_ATTEMPTS`] claims in all; after that it fails with reason
+//! `internal`. A job that ended (succeeded, failed as diverged or invalid, cancelled) is final
+//! and never claimed again, so deterministic failures are not retried.
+//!
+//! Database outages: a failing claim or heartbeat is logged and retried with a backoff that
+//! doubles up to [`MAX_BACKOFF`]; running jobs go on meanwhile (their checkpoints are skipped,
+//! their final result is held until the database is back: `finish`).
 
 use super::finish::{job_done, synthetic_result};
 use super::live::Live;
@@ -20,6 +25,8 @@ use std::time::{Duration, Instant};
 
 /// Claims of one job before it fails instead of being taken over again.
 pub const MAX_ATTEMPTS: u32 = 5;
+/// Longest wait between retries of a failing claim, heartbeat or final write.
+pub const MAX_BACKOFF: Duration = Duration::from_secs(5);
 
 /// Lease settings of a node on a shared queue.
 #[derive(Debug, Clone, Copy)]
@@ -31,18 +38,27 @@ pub struct LeaseConfig {
     pub heartbeat: Duration,
     /// How often an idle worker polls for claimable jobs. Default: 200 ms.
     pub poll: Duration,
+    /// Base of the retry backoff after a lost lease: the k-th takeover of a job waits
+    /// `retry_backoff * 2^(k - 1)` past the lease's end. Default: lease / 10.
+    pub retry_backoff: Duration,
 }
 
 impl LeaseConfig {
     /// Settings for a lease of `lease` (heartbeat every third of it, poll every 200 ms or
-    /// lease / 5, whichever is shorter).
+    /// lease / 5, whichever is shorter, retry backoff lease / 10).
     pub fn with_lease(lease: Duration) -> LeaseConfig {
         LeaseConfig {
             lease,
             heartbeat: lease / 3,
             poll: (lease / 5).min(Duration::from_millis(200)),
+            retry_backoff: lease / 10,
         }
     }
+}
+
+/// The next wait of a doubling backoff, at most [`MAX_BACKOFF`].
+pub(super) fn next_backoff(d: Duration) -> Duration {
+    (d * 2).min(MAX_BACKOFF)
 }
 
 impl Default for LeaseConfig {
@@ -53,24 +69,31 @@ impl Default for LeaseConfig {
 
 /// Next job for a worker on a shared queue (polls; returns None once the manager stops).
 pub(super) fn next(mgr: &JobManager, q: &dyn SharedQueue) -> Option<Arc<Live>> {
+    let mut wait = mgr.lease.poll;
     loop {
         if lock(&mgr.inner).stopping {
             return None;
         }
-        match q.claim(mgr.lease.lease) {
-            Ok(Some(c)) => match adopt(mgr, c) {
-                Ok(Some(l)) => return Some(l),
-                Ok(None) => continue,
-                Err(e) => tracing::warn!(error = %e, "claimed job could not be started"),
-            },
-            Ok(None) => {}
-            Err(e) => tracing::warn!(error = %e, "claiming a job failed; retrying"),
+        match q.claim(mgr.lease.lease, mgr.lease.retry_backoff) {
+            Ok(Some(c)) => {
+                wait = mgr.lease.poll;
+                match adopt(mgr, c) {
+                    Ok(Some(l)) => return Some(l),
+                    Ok(None) => continue,
+                    Err(e) => tracing::warn!(error = %e, "claimed job could not be started"),
+                }
+            }
+            Ok(None) => wait = mgr.lease.poll,
+            Err(e) => {
+                tracing::warn!(error = %e, retry_in_ms = wait.as_millis() as u64, "claiming a job failed; retrying");
+                wait = next_backoff(wait);
+            }
         }
         let g = lock(&mgr.inner);
         if g.stopping {
             return None;
         }
-        let _ = mgr.cv.wait_timeout(g, mgr.lease.poll);
+        let _ = mgr.cv.wait_timeout(g, wait);
     }
 }
 
@@ -82,8 +105,8 @@ fn adopt(mgr: &JobManager, c: Claim) -> Result<Option<Arc<Live>>, StoreError> {
         requeue_interrupted(mgr.store.as_ref(), &mut job, now_ms())?;
         mgr.store.put_job(&job)?;
     }
-    tracing::info!(job = %job.id, attempt = c.attempts, "claimed");
-    let live = Live::new(job);
+    tracing::info!(job = %job.id, attempt = c.attempts, takeover = c.lease_expired, "claimed");
+    let live = Live::relayed(job, Some(mgr.store.clone()));
     lock(&mgr.inner).live.insert(live.id.clone(), live.clone());
     if c.cancel_requested {
         live.cancel.cancel();
@@ -110,25 +133,40 @@ fn adopt(mgr: &JobManager, c: Claim) -> Result<Option<Arc<Live>>, StoreError> {
 
 /// The heartbeat loop: renew the leases of the jobs this node runs every `heartbeat`; a job
 /// whose lease was lost is interrupted (its writes would be refused), a cancellation requested
-/// on any node cancels it. Returns when `hb_stop` is set.
+/// on any node cancels it; report this node's step counter. A failing heartbeat (database
+/// down) is retried sooner, every `heartbeat / 4`, until it works. Returns when `hb_stop` is
+/// set.
 pub(super) fn heartbeat(mgr: Arc<JobManager>) {
     let Some(q) = mgr.store.shared() else { return };
     let mut last = Instant::now();
+    let mut period = mgr.lease.heartbeat;
+    let mut failing = false;
     while !mgr.hb_stop.load(Ordering::SeqCst) {
         std::thread::sleep(Duration::from_millis(20).min(mgr.lease.heartbeat));
-        if last.elapsed() < mgr.lease.heartbeat {
+        if last.elapsed() < period {
             continue;
         }
         last = Instant::now();
         let live: Vec<Arc<Live>> = lock(&mgr.inner).live.values().cloned().collect();
-        if live.is_empty() {
-            continue;
-        }
         let ids: Vec<String> = live.iter().map(|l| l.id.clone()).collect();
-        let held = match q.heartbeat(&ids, mgr.lease.lease) {
-            Ok(h) => h,
+        let held = q
+            .heartbeat(&ids, mgr.lease.lease)
+            .and_then(|h| q.report_node(mgr.steps.load(Ordering::Relaxed)).map(|()| h));
+        let held = match held {
+            Ok(h) => {
+                if failing {
+                    tracing::info!("heartbeat works again");
+                }
+                failing = false;
+                period = mgr.lease.heartbeat;
+                h
+            }
             Err(e) => {
-                tracing::warn!(error = %e, "heartbeat failed; retrying");
+                if !failing {
+                    tracing::warn!(error = %e, "heartbeat failed; retrying");
+                }
+                failing = true;
+                period = mgr.lease.heartbeat / 4;
                 continue;
             }
         };

@@ -118,10 +118,7 @@ impl Monitor for JobMonitor<'_> {
         let mut st = lock(&self.live.state);
         st.records.push(*d);
         st.job.last = Some(*d);
-        let _ = self
-            .live
-            .events
-            .send(msg(&Event::Record { record: *d }, false));
+        self.live.emit(msg(&Event::Record { record: *d }, false));
     }
 
     fn cancelled(&mut self) -> bool {
@@ -130,6 +127,7 @@ impl Monitor for JobMonitor<'_> {
 
     fn after_step(&mut self, sim: &Simulation) {
         let clock = sim.clock();
+        self.mgr.steps.fetch_add(1, Ordering::Relaxed);
         if self
             .mgr
             .cfg

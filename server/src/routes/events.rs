@@ -17,8 +17,9 @@ use crate::jobs::frames::{
     parse_field,
 };
 use crate::jobs::model::{Event, JobRecord};
-use crate::jobs::{Live, Subscription};
+use crate::jobs::{Live, Remote, Subscription};
 use crate::state::AppState;
+use crate::store::RemoteEvent;
 use crate::time::now_ms;
 use axum::extract::State;
 use axum::extract::ws::{
@@ -269,6 +270,7 @@ async fn stream(
             tx.send(final_state(&job)).await?;
             return close(tx, rx_ws, 1000, "job finished").await;
         }
+        Subscription::Remote(r) => return stream_remote(tx, rx_ws, *r, jobs, shutdown).await,
         Subscription::Live(l) => l,
     };
     let mut frame_sub: Option<FrameSubscription> = frames.map(|r| live.frames.subscribe(r));
@@ -322,6 +324,112 @@ async fn stream(
             }
         }
     }
+}
+
+/// How often a subscriber of a job on another node re-reads its stored record, to end the
+/// stream even when the final event's notification was lost (the fallback; events are pushed).
+const REMOTE_POLL: Duration = Duration::from_secs(2);
+
+/// Stream a job that runs on another node (shared store): the stored snapshot, then the events
+/// that node relays; a resync (lost notifications, a lagging subscriber) sends a fresh stored
+/// snapshot with `resync: true`. Live field frames are not relayed across nodes: a frame
+/// request is validated and then has no effect.
+async fn stream_remote(
+    mut tx: futures_util::stream::SplitSink<WebSocket, Message>,
+    mut rx_ws: futures_util::stream::SplitStream<WebSocket>,
+    remote: Remote,
+    jobs: Arc<crate::jobs::JobManager>,
+    mut shutdown: tokio::sync::watch::Receiver<bool>,
+) -> Result<(), axum::Error> {
+    let Remote {
+        job,
+        recent,
+        mut rx,
+    } = remote;
+    let id = job.id.clone();
+    tx.send(text(&Event::Snapshot {
+        job: job.view(now_ms()),
+        recent,
+        resync: false,
+    }))
+    .await?;
+    let mut poll = tokio::time::interval(REMOTE_POLL);
+    poll.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    poll.tick().await;
+    let mut relayed = true;
+    loop {
+        let resync = tokio::select! {
+            m = rx.recv(), if relayed => match m {
+                Ok(RemoteEvent::Event { text, is_final }) => {
+                    tx.send(Message::text(text.to_string())).await?;
+                    if is_final {
+                        return close(tx, rx_ws, 1000, "job finished").await;
+                    }
+                    false
+                }
+                Ok(RemoteEvent::Resync) | Err(RecvError::Lagged(_)) => true,
+                Err(RecvError::Closed) => {
+                    // the relay went away (never while the store is open): poll only
+                    relayed = false;
+                    false
+                }
+            },
+            _ = poll.tick() => {
+                let (j, i) = (jobs.clone(), id.clone());
+                let stored = tokio::task::spawn_blocking(move || j.store().get_job(&i)).await;
+                if let Ok(Ok(Some(job))) = stored
+                    && job.status.is_final()
+                {
+                    tx.send(final_state(&job)).await?;
+                    return close(tx, rx_ws, 1000, "job finished").await;
+                }
+                false
+            }
+            incoming = rx_ws.next() => match incoming {
+                None | Some(Err(_)) | Some(Ok(Message::Close(_))) => return Ok(()),
+                Some(Ok(Message::Text(t))) => {
+                    if let Err(reason) = remote_client_message(&t) {
+                        return close(tx, rx_ws, 1008, reason).await;
+                    }
+                    false
+                }
+                Some(Ok(_)) => false,
+            },
+            _ = shutdown.changed() => {
+                return close(tx, rx_ws, 1001, "server shutting down").await;
+            }
+        };
+        if resync {
+            let (j, i) = (jobs.clone(), id.clone());
+            let stored = tokio::task::spawn_blocking(move || j.stored_snapshot(&i)).await;
+            let Ok(Ok(Some((job, recent)))) = stored else {
+                continue;
+            };
+            tx.send(text(&Event::Snapshot {
+                job: job.view(now_ms()),
+                recent,
+                resync: true,
+            }))
+            .await?;
+            if job.status.is_final() {
+                tx.send(final_state(&job)).await?;
+                return close(tx, rx_ws, 1000, "job finished").await;
+            }
+        }
+    }
+}
+
+/// Validate a client's text message on a relayed stream (frames are not relayed).
+fn remote_client_message(text: &str) -> Result<(), String> {
+    let m: ClientMessage = serde_json::from_str(text).map_err(|e| {
+        let mut r = format!("invalid message: {e}");
+        r.truncate(120);
+        r
+    })?;
+    if let Some(f) = m.frames {
+        frame_request(&f.field, f.encoding.as_deref(), f.every_ms, f.every_steps)?;
+    }
+    Ok(())
 }
 
 /// The next due frame of the subscription; pending forever without one.

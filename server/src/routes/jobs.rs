@@ -228,7 +228,7 @@ pub async fn submit(
             e.retry_after = Some(5);
             Err(e)
         }
-        Err(SubmitError::Store(e)) => Err(ApiError::internal(e)),
+        Err(SubmitError::Store(e)) => Err(ApiError::from(e)),
     }
 }
 

@@ -4,6 +4,7 @@
 pub mod events;
 pub mod jobs;
 pub mod meta;
+pub mod metrics;
 pub mod outputs;
 
 use crate::state::AppState;
@@ -19,6 +20,7 @@ pub fn protected() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::cancel))
         .routes(routes!(events::events))
         .routes(routes!(meta::version))
+        .routes(routes!(metrics::metrics))
         .merge(outputs())
 }
 

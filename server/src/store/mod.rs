@@ -10,6 +10,10 @@
 
 mod checksum;
 #[cfg(feature = "postgres")]
+mod pg_events;
+#[cfg(feature = "postgres")]
+mod pg_queue;
+#[cfg(feature = "postgres")]
 mod pg_store;
 mod redb_store;
 
@@ -18,6 +22,7 @@ pub use checksum::{Sealed, sha256_hex};
 pub use pg_store::{PgStore, SCHEMA_VERSION};
 pub use redb_store::RedbStore;
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use crate::record::JobRecord;
@@ -29,9 +34,21 @@ pub enum StoreError {
     /// names the value.
     #[error("store: {0} is damaged (checksum mismatch or unreadable page)")]
     Corrupt(String),
+    /// The database cannot be reached right now (connection refused or cut, no connection
+    /// within the pool's timeout, database not accepting connections): transient; HTTP
+    /// answers 503 `store_unavailable`, workers retry with backoff.
+    #[error("store unavailable: {0}")]
+    Unavailable(String),
     /// Any other failure (I/O, the database, encoding).
     #[error("store: {0}")]
     Other(String),
+}
+
+impl StoreError {
+    /// True for [`StoreError::Unavailable`] (worth retrying once the database is back).
+    pub fn is_unavailable(&self) -> bool {
+        matches!(self, StoreError::Unavailable(_))
+    }
 }
 
 /// Result alias for store operations.
@@ -108,6 +125,16 @@ pub trait Store: Send + Sync + 'static {
     }
 }
 
+impl std::fmt::Debug for dyn Store {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.shared().is_some() {
+            "Store(shared)"
+        } else {
+            "Store(local)"
+        })
+    }
+}
+
 /// A job as claimed from a shared queue.
 #[derive(Debug, Clone)]
 pub struct Claim {
@@ -117,6 +144,8 @@ pub struct Claim {
     pub attempts: u32,
     /// Cancellation was requested (from any node).
     pub cancel_requested: bool,
+    /// The job was held by a worker whose lease expired (a takeover, not a first claim).
+    pub lease_expired: bool,
 }
 
 /// The lease of a job this node holds, after a heartbeat.
@@ -128,6 +157,36 @@ pub struct LeaseState {
     pub cancel_requested: bool,
 }
 
+/// An event of a job running on another node, relayed through the database
+/// ([`SharedQueue::watch`]).
+#[derive(Debug, Clone)]
+pub enum RemoteEvent {
+    /// One event: the JSON text of a `record::Event`; `is_final` on the job's last state event.
+    Event {
+        /// The event as JSON text.
+        text: Arc<str>,
+        /// The final state event of the job.
+        is_final: bool,
+    },
+    /// Events may have been lost (the listening connection was cut, or the publishing node
+    /// dropped events): re-read the job from the store.
+    Resync,
+}
+
+/// Operational numbers of a shared queue, for `/metrics` (cluster-wide: read from the database).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct QueueMetrics {
+    /// Jobs by status (`queued`, `running`, `succeeded`, `failed`, `cancelled`).
+    pub by_status: Vec<(String, u64)>,
+    /// Jobs holding an unexpired lease, by the node holding it.
+    pub claimed_by: Vec<(String, u64)>,
+    /// Claims of a job whose lease had expired (its worker stopped heartbeating), since the
+    /// database was created.
+    pub lease_expiries: u64,
+    /// Solver steps done by each node since it started, as its last heartbeat reported them.
+    pub steps_by_node: Vec<(String, u64)>,
+}
+
 /// The queue of a store shared by many processes (API nodes and workers on any machines).
 /// A worker claims a job with a lease and renews it by heartbeat; a job whose lease expires is
 /// claimable again and resumes from its last checkpoint. Writes of a job's checkpoint and
@@ -135,8 +194,10 @@ pub struct LeaseState {
 pub trait SharedQueue: Send + Sync {
     /// This node's name in `lease_owner`.
     fn node_id(&self) -> &str;
-    /// Claim the oldest claimable job (queued, or running with an expired lease) for `lease`.
-    fn claim(&self, lease: Duration) -> StoreResult<Option<Claim>>;
+    /// Claim the oldest claimable job for `lease`: queued, released, or running with a lease
+    /// that expired at least `backoff * 2^(attempts - 1)` ago (attempts = claims so far, capped
+    /// at 2^10), so a job whose workers keep vanishing is retried ever more slowly.
+    fn claim(&self, lease: Duration, backoff: Duration) -> StoreResult<Option<Claim>>;
     /// Renew the leases of `ids` held by this node for `lease`; the ones still held.
     fn heartbeat(&self, ids: &[String], lease: Duration) -> StoreResult<Vec<LeaseState>>;
     /// Give up the lease of a job (graceful shutdown): another worker may take it at once.
@@ -148,4 +209,14 @@ pub trait SharedQueue: Send + Sync {
     fn queued_count(&self) -> StoreResult<usize>;
     /// Round trip to the database.
     fn ping(&self) -> StoreResult<()>;
+    /// Relay an event of a job this node runs to the other nodes' [`SharedQueue::watch`]ers
+    /// (never blocks; events are sent in order, batched, in the background).
+    fn publish(&self, job: &str, event: &str, is_final: bool);
+    /// Follow the events other nodes [`publish`](SharedQueue::publish) for `job`: events
+    /// published after this returns are received.
+    fn watch(&self, job: &str) -> StoreResult<tokio::sync::broadcast::Receiver<RemoteEvent>>;
+    /// Record this node's solver step counter (heartbeat; for `/metrics`).
+    fn report_node(&self, steps: u64) -> StoreResult<()>;
+    /// Cluster-wide queue numbers for `/metrics`.
+    fn metrics(&self) -> StoreResult<QueueMetrics>;
 }

@@ -12,9 +12,8 @@
 //! The trait is synchronous: every call runs on the store's own tokio runtime and the caller
 //! blocks until it is done (callers are worker threads or short handler sections, as with redb).
 
-use super::{
-    Claim, IdempotencyEntry, LeaseState, RecordBatch, SharedQueue, Store, StoreError, StoreResult,
-};
+use super::pg_events::Relay;
+use super::{IdempotencyEntry, RecordBatch, SharedQueue, Store, StoreError, StoreResult};
 use crate::record::{JobRecord, JobStatus};
 use sqlx::postgres::{PgPool, PgPoolOptions};
 use sqlx::{Executor, Row};
@@ -23,7 +22,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 /// The schema version this build writes and reads (the last entry of [`MIGRATIONS`]).
-pub const SCHEMA_VERSION: i32 = 2;
+pub const SCHEMA_VERSION: i32 = 3;
 
 /// Largest binary value (checkpoint, record batch, file) written, bytes: PostgreSQL's 1 GiB
 /// field limit less room for the protocol.
@@ -33,6 +32,7 @@ pub const MAX_VALUE_BYTES: usize = (1 << 30) - (1 << 20);
 const MIGRATIONS: &[(i32, &str)] = &[
     (1, include_str!("migrations/0001_jobs.sql")),
     (2, include_str!("migrations/0002_leases.sql")),
+    (3, include_str!("migrations/0003_operations.sql")),
 ];
 
 /// Advisory lock key held while migrating (two nodes starting at once migrate once).
@@ -44,9 +44,52 @@ macro_rules! now_ms_sql {
         "(extract(epoch from clock_timestamp()) * 1000)::bigint"
     };
 }
+pub(super) use now_ms_sql;
 
-fn e(err: impl std::fmt::Display) -> StoreError {
-    StoreError::Other(format!("postgres: {err}"))
+/// A failure turned into a [`StoreError`]: database outages become
+/// [`StoreError::Unavailable`], everything else [`StoreError::Other`].
+pub(super) trait Classify: std::fmt::Display {
+    /// True when the failure means the database cannot be reached right now.
+    fn unavailable(&self) -> bool {
+        false
+    }
+}
+
+impl Classify for serde_json::Error {}
+impl Classify for std::io::Error {}
+
+impl Classify for sqlx::Error {
+    fn unavailable(&self) -> bool {
+        match self {
+            sqlx::Error::Io(_)
+            | sqlx::Error::Tls(_)
+            | sqlx::Error::Protocol(_)
+            | sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::WorkerCrashed => true,
+            sqlx::Error::Database(d) => {
+                let code = d.code().unwrap_or_default();
+                // SQLSTATE classes 08 (connection exception) and 53 (insufficient resources);
+                // 57P01-03 (server shutting down, crashed, starting); 3D000 (the database does
+                // not exist); 55000 when the database does not accept connections
+                code.starts_with("08")
+                    || code.starts_with("53")
+                    || code.starts_with("57P0")
+                    || code == "3D000"
+                    || (code == "55000" && d.message().contains("accepting connections"))
+            }
+            _ => false,
+        }
+    }
+}
+
+/// Classify a failure of the database (see [`Classify`]).
+pub(super) fn e(err: impl Classify) -> StoreError {
+    if err.unavailable() {
+        StoreError::Unavailable(format!("postgres: {err}"))
+    } else {
+        StoreError::Other(format!("postgres: {err}"))
+    }
 }
 
 fn status_str(s: JobStatus) -> String {
@@ -65,7 +108,7 @@ fn check_size(what: &str, id: &str, len: usize) -> StoreResult<()> {
     Ok(())
 }
 
-fn decode_job(id: &str, text: &str, cancel_requested: bool) -> StoreResult<JobRecord> {
+pub(super) fn decode_job(id: &str, text: &str, cancel_requested: bool) -> StoreResult<JobRecord> {
     let mut job: JobRecord = serde_json::from_str(text)
         .map_err(|_| StoreError::Corrupt(format!("jobs `{id}` (record is not a job)")))?;
     job.cancel_requested |= cancel_requested && !job.status.is_final();
@@ -74,10 +117,12 @@ fn decode_job(id: &str, text: &str, cancel_requested: bool) -> StoreResult<JobRe
 
 /// PostgreSQL-backed [`Store`] and [`SharedQueue`].
 pub struct PgStore {
-    pool: PgPool,
+    pub(super) pool: PgPool,
     rt: Option<tokio::runtime::Runtime>,
-    node: String,
+    pub(super) node: String,
     written: AtomicU64,
+    /// Events published to and received from other nodes (LISTEN/NOTIFY).
+    pub(super) relay: Relay,
 }
 
 impl std::fmt::Debug for PgStore {
@@ -135,7 +180,8 @@ impl PgStore {
             .build()
             .map_err(e)?;
         let opts = PgPoolOptions::new()
-            .max_connections(8)
+            // 8 for queries, one held by the event publisher, one by the listener
+            .max_connections(10)
             .acquire_timeout(Duration::from_secs(5));
         let url = url.to_string();
         let (tx, rx) = std::sync::mpsc::sync_channel(1);
@@ -145,18 +191,21 @@ impl PgStore {
         let pool = rx
             .recv()
             .map_err(|_| StoreError::Other("postgres: the connect task ended".into()))??;
+        let node = node_name();
+        let relay = Relay::start(rt.handle(), pool.clone(), node.clone());
         let store = PgStore {
             pool,
             rt: Some(rt),
-            node: node_name(),
+            node,
             written: AtomicU64::new(0),
+            relay,
         };
         store.migrate(version)?;
         Ok(store)
     }
 
     /// Run `f` on the store's runtime and wait for it.
-    fn block<T: Send + 'static>(
+    pub(super) fn block<T: Send + 'static>(
         &self,
         f: impl Future<Output = StoreResult<T>> + Send + 'static,
     ) -> StoreResult<T> {
@@ -251,7 +300,7 @@ impl PgStore {
     }
 
     /// Refuse a write of a job this node does not hold the lease of (`owner` = lease_owner).
-    fn lease_lost(id: &str) -> StoreError {
+    pub(super) fn lease_lost(id: &str) -> StoreError {
         StoreError::Other(format!(
             "postgres: job {id} is leased by another node (this worker's lease expired): write refused"
         ))
@@ -572,122 +621,5 @@ impl Store for PgStore {
 
     fn shared(&self) -> Option<&dyn SharedQueue> {
         Some(self)
-    }
-}
-
-impl SharedQueue for PgStore {
-    fn node_id(&self) -> &str {
-        &self.node
-    }
-
-    fn claim(&self, lease: Duration) -> StoreResult<Option<Claim>> {
-        let (pool, node) = (self.pool.clone(), self.node.clone());
-        let lease_ms = lease.as_millis() as i64;
-        self.block(async move {
-            let row = sqlx::query(concat!(
-                "UPDATE jobs SET lease_owner = $1, lease_until = ",
-                now_ms_sql!(),
-                " + $2, attempts = attempts + 1 \
-                 WHERE id = (SELECT id FROM jobs \
-                   WHERE status IN ('queued', 'running') \
-                     AND (lease_owner IS NULL OR lease_until < ",
-                now_ms_sql!(),
-                ") ORDER BY id FOR UPDATE SKIP LOCKED LIMIT 1) \
-                 RETURNING id, record, attempts, cancel_requested"
-            ))
-            .bind(node)
-            .bind(lease_ms)
-            .fetch_optional(&pool)
-            .await
-            .map_err(e)?;
-            let Some(r) = row else { return Ok(None) };
-            let id: String = r.get("id");
-            let cancel_requested: bool = r.get("cancel_requested");
-            let attempts: i32 = r.get("attempts");
-            Ok(Some(Claim {
-                job: decode_job(&id, r.get("record"), cancel_requested)?,
-                attempts: attempts.max(0) as u32,
-                cancel_requested,
-            }))
-        })
-    }
-
-    fn heartbeat(&self, ids: &[String], lease: Duration) -> StoreResult<Vec<LeaseState>> {
-        if ids.is_empty() {
-            return Ok(Vec::new());
-        }
-        let (pool, node, ids) = (self.pool.clone(), self.node.clone(), ids.to_vec());
-        let lease_ms = lease.as_millis() as i64;
-        self.block(async move {
-            let rows: Vec<(String, bool)> = sqlx::query_as(concat!(
-                "UPDATE jobs SET lease_until = ",
-                now_ms_sql!(),
-                " + $2 WHERE lease_owner = $1 AND id = ANY($3) RETURNING id, cancel_requested"
-            ))
-            .bind(node)
-            .bind(lease_ms)
-            .bind(ids)
-            .fetch_all(&pool)
-            .await
-            .map_err(e)?;
-            Ok(rows
-                .into_iter()
-                .map(|(id, cancel_requested)| LeaseState {
-                    id,
-                    cancel_requested,
-                })
-                .collect())
-        })
-    }
-
-    fn release(&self, id: &str) -> StoreResult<()> {
-        let (pool, node, id) = (self.pool.clone(), self.node.clone(), id.to_string());
-        self.block(async move {
-            sqlx::query(
-                "UPDATE jobs SET lease_owner = NULL, lease_until = NULL \
-                 WHERE id = $1 AND lease_owner = $2",
-            )
-            .bind(id)
-            .bind(node)
-            .execute(&pool)
-            .await
-            .map_err(e)?;
-            Ok(())
-        })
-    }
-
-    fn request_cancel(&self, id: &str) -> StoreResult<bool> {
-        let (pool, id) = (self.pool.clone(), id.to_string());
-        self.block(async move {
-            let n = sqlx::query(
-                "UPDATE jobs SET cancel_requested = true \
-                 WHERE id = $1 AND status IN ('queued', 'running')",
-            )
-            .bind(id)
-            .execute(&pool)
-            .await
-            .map_err(e)?
-            .rows_affected();
-            Ok(n > 0)
-        })
-    }
-
-    fn queued_count(&self) -> StoreResult<usize> {
-        let pool = self.pool.clone();
-        self.block(async move {
-            let n: i64 = sqlx::query_scalar("SELECT count(*) FROM jobs WHERE status = 'queued'")
-                .fetch_one(&pool)
-                .await
-                .map_err(e)?;
-            Ok(n.max(0) as usize)
-        })
-    }
-
-    fn ping(&self) -> StoreResult<()> {
-        let pool = self.pool.clone();
-        self.block(async move {
-            sqlx::query("SELECT 1").execute(&pool).await.map_err(e)?;
-            Ok(())
-        })
     }
 }
