@@ -79,7 +79,8 @@ fn problem_for(status: StatusCode) -> ApiError {
 }
 
 /// Middleware: an error answer (4xx/5xx) that is not problem+json becomes one, keeping its
-/// status and its `Allow` / `Retry-After` headers.
+/// status and its `Allow` / `Retry-After` headers. A JSON body a handler chose to send with an
+/// error status (`/healthz`'s 503 with its `Health`) is kept.
 pub async fn problem_fallback(req: Request, next: Next) -> Response {
     let resp = next.run(req).await;
     let status = resp.status();
@@ -90,7 +91,7 @@ pub async fn problem_fallback(req: Request, next: Next) -> Response {
         .headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
-        .is_some_and(|ct| ct.starts_with(PROBLEM_JSON));
+        .is_some_and(|ct| ct.starts_with(PROBLEM_JSON) || ct.starts_with("application/json"));
     if is_problem {
         return resp;
     }
