@@ -46,7 +46,7 @@ impl Modify for BearerScheme {
     tags(
         (name = "jobs", description = "Submit, list, watch and cancel jobs"),
         (name = "outputs", description = "Fields, particles, results and run-directory files"),
-        (name = "meta", description = "Health and versions"),
+        (name = "meta", description = "Health, versions and metrics"),
     )
 )]
 struct ApiDoc;
@@ -79,7 +79,8 @@ fn problem_response(description: &str) -> RefOr<ApiResponse> {
 
 /// The answers every handler can give without writing them in its own `responses`: 401 on
 /// the protected operations, 400 `invalid_path` where the path has parameters, 410
-/// `corrupt_result` on stored outputs; and diagnostics numbers declared nullable (a NaN or
+/// `corrupt_result` on stored outputs, 503 `store_unavailable` on every job operation (a shared
+/// database that cannot be reached); and diagnostics numbers declared nullable (a NaN or
 /// infinite value is sent as null).
 fn describe_what_is_sent(api: &mut utoipa::openapi::OpenApi) {
     for (path, item) in api.paths.paths.iter_mut() {
@@ -100,6 +101,13 @@ fn describe_what_is_sent(api: &mut utoipa::openapi::OpenApi) {
             if path.contains('{') {
                 r.entry("400".into()).or_insert_with(|| {
                     problem_response("A path parameter is not valid (`invalid_path`)")
+                });
+            }
+            if path.starts_with("/v1/jobs") {
+                r.entry("503".into()).or_insert_with(|| {
+                    problem_response(
+                        "The shared database cannot be reached right now (`store_unavailable`, see Retry-After)",
+                    )
                 });
             }
             if is_stored_get {

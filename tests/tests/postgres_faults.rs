@@ -8,7 +8,8 @@
 
 use mlemp_server::store::{PgStore, SharedQueue, Store};
 use mlemp_tests::postgres::{
-    Proc, TestDb, assert_matches_local, cut, get_json, http, restore, submit, wait_final,
+    Proc, TestDb, assert_matches_local, cut, get_json, http, open_events, read_events, restore,
+    submit, wait_final,
 };
 use mlemp_tests::{THREADS, cavity, diverging};
 use serde_json::Value;
@@ -63,6 +64,15 @@ async fn a_database_outage_answers_503_and_loses_no_job() {
         );
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
+    // a client follows the long job on the API node (relayed from the worker)
+    let mut ws = open_events(&a, &ids[0]).await;
+    let mut records = 0;
+    let before = read_events(&mut ws, 60, |e| {
+        records += usize::from(e["type"] == "record");
+        records >= 3
+    })
+    .await;
+    assert_eq!(before.events[0]["type"], "snapshot");
     cut(&db);
     let down = Instant::now();
     let job = http
@@ -96,6 +106,21 @@ async fn a_database_outage_answers_503_and_loses_no_job() {
     let outage_s = down.elapsed().as_secs_f64();
     let (s, h) = get_json(&http, &a.url("/healthz")).await;
     assert_eq!((s, h["database"].as_str()), (200, Some("ok")), "{h}");
+    // the subscriber's relay reconnected and resynced it from the store, then it got the end
+    let after = read_events(&mut ws, 120, |_| false).await;
+    let resyncs = after
+        .of("snapshot")
+        .iter()
+        .filter(|e| e["resync"] == true)
+        .count();
+    assert!(
+        resyncs >= 1,
+        "a resync snapshot after the outage: {:?}",
+        after.events.first()
+    );
+    let last = after.events.last().expect("events");
+    assert_eq!(last["job"]["status"], "succeeded", "{last}");
+    assert_eq!(after.close, Some(1000));
     for id in &ids {
         let j = wait_final(&http, &a, id, 120).await;
         assert_eq!(j["status"], "succeeded", "{j}\n{}", w.log());
