@@ -166,3 +166,23 @@ fn fnv1a_is_stable() {
     assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
     assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
 }
+
+#[test]
+fn local_metrics_count_jobs_by_status_and_every_solver_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manager(dir.path(), None);
+    let s = scene(8, 0.3);
+    let (a, _) = m.submit(&s, b"a", None).unwrap();
+    let (b, _) = m.submit(&s, b"b", None).unwrap();
+    let steps: u64 = [&a.id, &b.id]
+        .into_iter()
+        .map(|id| wait_final(&m, id).progress.step)
+        .sum();
+    let q = m.metrics().unwrap();
+    assert_eq!(q.by_status, vec![("succeeded".to_string(), 2)]);
+    assert_eq!(q.claimed_by, vec![(remote::LOCAL_NODE.to_string(), 0)]);
+    assert_eq!(q.steps_by_node, vec![(remote::LOCAL_NODE.to_string(), steps)]);
+    assert_eq!(q.lease_expiries, 0);
+    assert!(steps > 0);
+    m.shutdown();
+}
