@@ -153,12 +153,13 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// `mlemp-client study --server` with 1 and 2 workers (1 thread each), interleaved, 3 runs
-/// each, for a study of tiny variants (per-job overhead) and one of ~1 s variants.
+/// each, for a study of tiny variants (per-job overhead) and one of ~1 s variants (cavity 32²
+/// to t = 16, ~500 steps).
 #[test]
 #[ignore]
 fn study_throughput_one_vs_two_workers() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for (tag, n, t_end, variants) in [("tiny", 8, 0.05, 24), ("medium", 32, 1.0, 12)] {
+    for (tag, n, t_end, variants) in [("tiny", 8, 0.05, 24), ("medium", 32, 16.0, 12)] {
         let mut base = cavity(n, t_end);
         base["output"]["every"] = serde_json::json!(10);
         let speeds: Vec<f64> = (0..variants).map(|k| 1.0 + 0.02 * k as f64).collect();

@@ -10,6 +10,9 @@ use mlemp_api::{JobReason, JobStatus};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// Longest wait between two polls of a job in flight.
+const POLL_CAP: Duration = Duration::from_millis(500);
+
 /// Submit one variant, follow it to its end (polling), download its run directory.
 async fn run_remote(api: &Api, study: &Study, v: &Variant, runs: &Path) -> Row {
     let mut row = blank_row(study, v);
@@ -41,10 +44,13 @@ async fn run_remote(api: &Api, study: &Study, v: &Variant, runs: &Path) -> Row {
     let id = job.id.clone();
     row.job = Some(id.clone());
     let mut job = job;
+    // poll at most every half second: a study keeps many jobs in flight, and a finished one
+    // seen late holds its slot (with a 2 s cap, jobs of under a second were seen up to 1 s
+    // late and two workers finished a study no sooner than one)
     let mut delay = Duration::from_millis(100);
     while !job.status.is_final() {
         tokio::time::sleep(delay).await;
-        delay = (delay * 2).min(Duration::from_secs(2));
+        delay = (delay * 2).min(POLL_CAP);
         match api.job(&id).await {
             Ok(j) => job = j,
             Err(e) => {

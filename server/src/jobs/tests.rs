@@ -181,7 +181,10 @@ fn local_metrics_count_jobs_by_status_and_every_solver_step() {
     let q = m.metrics().unwrap();
     assert_eq!(q.by_status, vec![("succeeded".to_string(), 2)]);
     assert_eq!(q.claimed_by, vec![(remote::LOCAL_NODE.to_string(), 0)]);
-    assert_eq!(q.steps_by_node, vec![(remote::LOCAL_NODE.to_string(), steps)]);
+    assert_eq!(
+        q.steps_by_node,
+        vec![(remote::LOCAL_NODE.to_string(), steps)]
+    );
     assert_eq!(q.lease_expiries, 0);
     assert!(steps > 0);
     m.shutdown();
