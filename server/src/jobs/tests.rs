@@ -189,3 +189,109 @@ fn local_metrics_count_jobs_by_status_and_every_solver_step() {
     assert!(steps > 0);
     m.shutdown();
 }
+
+/// A redb store whose `finish_job` is unavailable (as a database that went away) for its
+/// first `outage` calls.
+struct FlakyFinish {
+    inner: RedbStore,
+    outage: u32,
+    calls: std::sync::atomic::AtomicU32,
+}
+
+impl Store for FlakyFinish {
+    fn create_job(
+        &self,
+        job: &JobRecord,
+        scene: &[u8],
+        key: Option<(&str, &IdempotencyEntry)>,
+    ) -> crate::store::StoreResult<()> {
+        self.inner.create_job(job, scene, key)
+    }
+    fn put_job(&self, job: &JobRecord) -> crate::store::StoreResult<()> {
+        self.inner.put_job(job)
+    }
+    fn get_job(&self, id: &str) -> crate::store::StoreResult<Option<JobRecord>> {
+        self.inner.get_job(id)
+    }
+    fn list_jobs(&self) -> crate::store::StoreResult<Vec<JobRecord>> {
+        self.inner.list_jobs()
+    }
+    fn get_scene(&self, id: &str) -> crate::store::StoreResult<Option<Vec<u8>>> {
+        self.inner.get_scene(id)
+    }
+    fn finish_job(
+        &self,
+        job: &JobRecord,
+        files: &[(String, Vec<u8>)],
+    ) -> crate::store::StoreResult<()> {
+        if self.calls.fetch_add(1, Ordering::SeqCst) < self.outage {
+            return Err(StoreError::Unavailable("the database went away".into()));
+        }
+        self.inner.finish_job(job, files)
+    }
+    fn get_file(&self, id: &str, name: &str) -> crate::store::StoreResult<Option<Vec<u8>>> {
+        self.inner.get_file(id, name)
+    }
+    fn list_files(&self, id: &str) -> crate::store::StoreResult<Vec<String>> {
+        self.inner.list_files(id)
+    }
+    fn put_checkpoint(
+        &self,
+        job: &JobRecord,
+        checkpoint: &[u8],
+        records: Option<crate::store::RecordBatch<'_>>,
+    ) -> crate::store::StoreResult<()> {
+        self.inner.put_checkpoint(job, checkpoint, records)
+    }
+    fn get_checkpoint(&self, id: &str) -> crate::store::StoreResult<Option<Vec<u8>>> {
+        self.inner.get_checkpoint(id)
+    }
+    fn get_records(&self, id: &str) -> crate::store::StoreResult<Vec<(u64, Vec<u8>)>> {
+        self.inner.get_records(id)
+    }
+    fn get_idempotency(&self, key: &str) -> crate::store::StoreResult<Option<IdempotencyEntry>> {
+        self.inner.get_idempotency(key)
+    }
+    fn delete_job(&self, id: &str) -> crate::store::StoreResult<bool> {
+        self.inner.delete_job(id)
+    }
+    fn bytes_written(&self) -> u64 {
+        self.inner.bytes_written()
+    }
+}
+
+#[test]
+fn a_final_result_is_held_while_the_store_is_unavailable_then_stored_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Arc::new(FlakyFinish {
+        inner: RedbStore::open(dir.path()).unwrap(),
+        outage: 4,
+        calls: Default::default(),
+    });
+    let cfg = JobConfig {
+        workers: 1,
+        threads: 1,
+        max_queue: 8,
+        checkpoint_every: 0,
+        panic_after_step: None,
+        keep_finished: None,
+    };
+    let m = JobManager::open(store.clone(), cfg).unwrap();
+    let (a, _) = m.submit(&scene(8, 0.3), b"a", None).unwrap();
+    let t0 = Instant::now();
+    let j = wait_final(&m, &a.id);
+    // 4 refused writes, retried after 50 + 100 + 200 + 400 ms, then the fifth stored it
+    assert_eq!(j.status, JobStatus::Succeeded);
+    assert_eq!(store.calls.load(Ordering::SeqCst), 5);
+    assert!(
+        t0.elapsed() >= Duration::from_millis(750),
+        "{:?}",
+        t0.elapsed()
+    );
+    assert_eq!(
+        store.inner.get_job(&a.id).unwrap().unwrap().status,
+        JobStatus::Succeeded
+    );
+    assert!(!store.inner.list_files(&a.id).unwrap().is_empty());
+    m.shutdown();
+}
