@@ -338,7 +338,7 @@ pub async fn download(api: &Api, id: &str, dir: &Path) -> Result<Vec<String>, Ap
     let mut written = Vec::new();
     for name in names {
         // only the run directory's own names: never a path from the server
-        if !mlemp_core::output::RUN_FILES.contains(&name.as_str()) {
+        if !mlemp_core::output::ALL_RUN_FILES.contains(&name.as_str()) {
             continue;
         }
         let bytes = api

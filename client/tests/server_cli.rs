@@ -546,11 +546,13 @@ fn study_with_a_server_submits_every_variant_and_records_its_outcome() {
 
 #[test]
 fn delete_of_an_unfinished_job_is_refused_with_the_way_out() {
-    // DELETE removes finished jobs only: a queued or running job answers 409
+    // DELETE removes finished jobs only: a queued or running job answers 409. The job runs
+    // to t = 1e4 (320,000 steps of the 16^2 grid): still running when the delete comes, however
+    // fast the machine (a t_end of 0.5 finished first on an idle one)
     let srv = Srv::start(|_| {});
     let o = bin()
         .args(["submit", "cases/cavity-re100.json"])
-        .args(sets(&[]))
+        .args(sets(&["stop.t_end=10000"]))
         .args(["--quiet", "--server", &srv.url])
         .output()
         .expect("spawn");
@@ -567,4 +569,9 @@ fn delete_of_an_unfinished_job_is_refused_with_the_way_out() {
         "{}",
         text(&o)
     );
+    let o = bin()
+        .args(["cancel", &id, "--server", &srv.url])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 }

@@ -125,13 +125,8 @@ async fn cavity_over_websocket_matches_local_run() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    // every run-directory file but points.csv (the cavity has no point probes)
-    let expected: Vec<&str> = mlemp_core::output::RUN_FILES
-        .iter()
-        .copied()
-        .filter(|f| *f != "points.csv")
-        .collect();
-    assert_eq!(names, expected);
+    // every run-directory file (the cavity has no point probes: no points.csv)
+    assert_eq!(names, mlemp_core::output::RUN_FILES.to_vec());
     for (name, bytes) in &local {
         let (s, _, got) = srv.get_bytes(&format!("/v1/jobs/{id}/files/{name}")).await;
         assert_eq!(s, 200, "{name}");

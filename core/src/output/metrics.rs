@@ -389,7 +389,8 @@ pub fn recirculation_length(grid: &MacGrid, fs: &FieldSet) -> Option<f64> {
 /// The DFG 2D-2 metrics of a force history ([`crate::output::periodic`]): `strouhal`,
 /// `cd_max`, `cd_min`, `cl_max`, `cl_min`, `delta_p`, each with `_ref` and `_rel_err` against
 /// `reference/data/cylinder_dfg.csv`, and `periods` (whole periods measured), `frequency`
-/// (1/T), `cl_max_drift` (relative change of cl_max over the last period). Empty without a
+/// (1/T), `cd_max_std`, `cl_max_std` (period-to-period scatter of the extremes) and
+/// `cl_max_drift` (relative change of cl_max over the last period). Empty without a
 /// whole period in the second half of the history or without `output.forces`.
 pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String, f64> {
     let mut m = BTreeMap::new();
@@ -415,6 +416,8 @@ pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String,
     put("delta_p", pm.delta_p, r.delta_p);
     m.insert("periods".into(), pm.periods as f64);
     m.insert("frequency".into(), pm.frequency);
+    m.insert("cd_max_std".into(), pm.cd_max_std);
+    m.insert("cl_max_std".into(), pm.cl_max_std);
     if pm.cl_max_drift.is_finite() {
         m.insert("cl_max_drift".into(), pm.cl_max_drift);
     }

@@ -16,4 +16,6 @@ pub mod points;
 pub mod result;
 pub mod run_directory;
 
-pub use run_directory::{RUN_FILES, diagnostics_csv, fields_json, run_directory};
+pub use run_directory::{
+    ALL_RUN_FILES, POINTS_FILE, RUN_FILES, diagnostics_csv, fields_json, run_directory,
+};

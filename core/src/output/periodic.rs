@@ -1,6 +1,6 @@
 //! Metrics of a periodic flow from its force history (the DFG 2D-2 quantities, Schäfer & Turek
-//! 1996): the Strouhal number, the extremes of the force coefficients over the last period and
-//! the pressure difference half a period after the lift maximum.
+//! 1996): the Strouhal number, the extremes of the force coefficients over a period and the
+//! pressure difference half a period after the lift maximum.
 //!
 //! **Rule.** The history is judged on its *settled window*, the second half of the recorded
 //! time span `[t_first + (t_last - t_first) / 2, t_last]` (a run starts from rest; its first
@@ -10,12 +10,15 @@
 //!   with hysteresis ([`HYSTERESIS`]: noise about the mean adds no crossing):
 //!   `t_0 < t_1 < ... < t_P`, `P >= 1` whole periods; the frequency is `f = P / (t_P - t_0)`
 //!   and `St = f L / U` (`L`, `U` the reference length and velocity of `output.forces`);
-//! - `cd_max`, `cd_min`, `cl_max`, `cl_min` are the extremes over the last whole period
-//!   `[t_{P-1}, t_P]`, each refined by the parabola through the extreme sample and its two
-//!   neighbours (sub-step accuracy);
-//! - `delta_p` is taken at `t* = t_max + 1 / (2 f)` (`t_max` the time of the lift maximum of the
-//!   last period), the DFG definition; when `t*` lies past the end of the history, one period
-//!   earlier, `t* - 1 / f` (the flow is periodic); linear interpolation in time;
+//! - `cd_max`, `cd_min`, `cl_max`, `cl_min` are the extremes over each whole period
+//!   `[t_{i-1}, t_i]`, each refined by the parabola through the extreme sample and its two
+//!   neighbours (sub-step accuracy), averaged over the `P` periods: the particle noise makes
+//!   single periods scatter (DFG 2D-2 at 20 cells per D: per-period `cl_max` 0.956-1.008), so
+//!   the mean is reported with the scatter `cd_max_std`, `cl_max_std`;
+//! - `delta_p` is taken at `t* = t_max + 1 / (2 f)` (`t_max` the time of a period's lift
+//!   maximum), the DFG definition, and averaged over the periods; when `t*` lies past the end of
+//!   the history, one period earlier, `t* - 1 / f` (the flow is periodic); linear interpolation
+//!   in time;
 //! - `cl_max_drift = (cl_max(P) - cl_max(P-1)) / cl_max(P)`, the change of the lift maximum
 //!   between the last two periods (needs `P >= 2`; NaN otherwise): how far from settled the
 //!   oscillation still is.
@@ -72,16 +75,21 @@ pub struct PeriodicMetrics {
     pub frequency: f64,
     /// Whole periods `P` the frequency was measured over.
     pub periods: usize,
-    /// Largest drag coefficient of the last period.
+    /// Largest drag coefficient of a period (mean over the periods).
     pub cd_max: f64,
-    /// Smallest drag coefficient of the last period.
+    /// Smallest drag coefficient of a period (mean over the periods).
     pub cd_min: f64,
-    /// Largest lift coefficient of the last period.
+    /// Largest lift coefficient of a period (mean over the periods).
     pub cl_max: f64,
-    /// Smallest lift coefficient of the last period.
+    /// Smallest lift coefficient of a period (mean over the periods).
     pub cl_min: f64,
-    /// Pressure difference half a period after the lift maximum, M/(L T^2).
+    /// Pressure difference half a period after the lift maximum (mean over the periods),
+    /// M/(L T^2).
     pub delta_p: f64,
+    /// Standard deviation of the per-period `cd_max` (the period-to-period scatter).
+    pub cd_max_std: f64,
+    /// Standard deviation of the per-period `cl_max`.
+    pub cl_max_std: f64,
     /// Relative change of `cl_max` between the last two periods (NaN with one period).
     pub cl_max_drift: f64,
 }
@@ -131,33 +139,46 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
     let (t0, _) = crossings[0];
     let (tp, kp) = crossings[periods];
     let frequency = periods as f64 / (tp - t0);
-    let (_, kq) = crossings[periods - 1];
-    let last = (kq - 1)..kp;
-    let (cd_max, _) = extreme(&h.t, &h.cd, last.clone(), 1.0);
-    let (cd_min, _) = extreme(&h.t, &h.cd, last.clone(), -1.0);
-    let (cl_max, t_max) = extreme(&h.t, &h.cl, last.clone(), 1.0);
-    let (cl_min, _) = extreme(&h.t, &h.cl, last, -1.0);
+    // per-period extremes and the delta_p half a period after each lift maximum
+    let period = 1.0 / frequency;
+    let mut per: Vec<[f64; 5]> = Vec::with_capacity(periods);
+    for w in crossings.windows(2) {
+        let r = (w[0].1 - 1)..w[1].1;
+        let (cl_max, t_max) = extreme(&h.t, &h.cl, r.clone(), 1.0);
+        let mut t_star = t_max + 0.5 * period;
+        if t_star > t_last {
+            t_star -= period;
+        }
+        per.push([
+            extreme(&h.t, &h.cd, r.clone(), 1.0).0,
+            extreme(&h.t, &h.cd, r.clone(), -1.0).0,
+            cl_max,
+            extreme(&h.t, &h.cl, r, -1.0).0,
+            at_time(&h.t, &h.delta_p, t_star)?,
+        ]);
+    }
+    let mean = |c: usize| per.iter().map(|x| x[c]).sum::<f64>() / periods as f64;
+    let std = |c: usize| {
+        let m = mean(c);
+        let var = per.iter().map(|x| (x[c] - m).powi(2)).sum::<f64>() / periods as f64;
+        var.sqrt()
+    };
     let cl_max_drift = if periods >= 2 {
-        let (_, kr) = crossings[periods - 2];
-        let (prev, _) = extreme(&h.t, &h.cl, (kr - 1)..kq, 1.0);
-        (cl_max - prev) / cl_max
+        (per[periods - 1][2] - per[periods - 2][2]) / per[periods - 1][2]
     } else {
         f64::NAN
     };
-    let mut t_star = t_max + 0.5 / frequency;
-    if t_star > t_last {
-        t_star -= 1.0 / frequency;
-    }
-    let delta_p = at_time(&h.t, &h.delta_p, t_star)?;
     Some(PeriodicMetrics {
         strouhal: frequency * length / velocity,
         frequency,
         periods,
-        cd_max,
-        cd_min,
-        cl_max,
-        cl_min,
-        delta_p,
+        cd_max: mean(0),
+        cd_min: mean(1),
+        cl_max: mean(2),
+        cl_min: mean(3),
+        delta_p: mean(4),
+        cd_max_std: std(0),
+        cl_max_std: std(2),
         cl_max_drift,
     })
 }

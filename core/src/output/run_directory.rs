@@ -9,9 +9,8 @@ use crate::output::format;
 use crate::output::result::RunResult;
 use crate::scene::Scene;
 
-/// File names of a run directory, in the order [`run_directory`] returns them (`points.csv`
-/// only for a scene with point probes).
-pub const RUN_FILES: [&str; 9] = [
+/// File names every run directory has, in the order [`run_directory`] returns them.
+pub const RUN_FILES: [&str; 8] = [
     "scene.json",
     "result.json",
     "diagnostics.csv",
@@ -20,7 +19,23 @@ pub const RUN_FILES: [&str; 9] = [
     "u.npy",
     "v.npy",
     "p.npy",
-    "points.csv",
+];
+
+/// The point-probe series (`output.points`), only in the run directory of a scene with points.
+pub const POINTS_FILE: &str = "points.csv";
+
+/// Every name a run directory may hold: [`RUN_FILES`], then the files of optional outputs
+/// ([`POINTS_FILE`]).
+pub const ALL_RUN_FILES: [&str; 9] = [
+    RUN_FILES[0],
+    RUN_FILES[1],
+    RUN_FILES[2],
+    RUN_FILES[3],
+    RUN_FILES[4],
+    RUN_FILES[5],
+    RUN_FILES[6],
+    RUN_FILES[7],
+    POINTS_FILE,
 ];
 
 /// diagnostics.csv: the header and one row per record.
@@ -67,7 +82,7 @@ pub fn run_directory(
         out.push((file, format::field_npy(fields, name).unwrap_or_default()));
     }
     if let Some(points) = &result.points {
-        out.push(("points.csv", points.csv().into_bytes()));
+        out.push((POINTS_FILE, points.csv().into_bytes()));
     }
     out
 }

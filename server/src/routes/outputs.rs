@@ -472,7 +472,7 @@ pub async fn files(
             }
             let stored = jobs.store().list_files(&id)?;
             Ok(Some(
-                output::RUN_FILES
+                output::ALL_RUN_FILES
                     .iter()
                     .filter(|f| stored.iter().any(|s| s == *f))
                     .map(|f| f.to_string())
@@ -502,7 +502,7 @@ pub async fn file(
     State(state): State<AppState>,
     ApiPath((id, name)): ApiPath<(String, String)>,
 ) -> ApiResult<Response> {
-    let Some(n) = output::RUN_FILES.iter().copied().find(|f| *f == name) else {
+    let Some(n) = output::ALL_RUN_FILES.iter().copied().find(|f| *f == name) else {
         return Err(ApiError::not_found("file"));
     };
     let body = finished_file(&state, &id, n).await?;
