@@ -4,7 +4,7 @@
 //! diagnostics' `drag` is that sum (`core/src/output/forces.rs` says why the staircase face
 //! integral meets the balance to the steady residual).
 
-use mlemp_core::scene::{Boundary, Forces, Solid};
+use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid};
 use mlemp_core::{Scene, Simulation};
 
 mod support;
@@ -36,7 +36,11 @@ fn channel(n: usize) -> Scene {
 
 /// Relative error of the summed drag against `rho f A`, and the run's metrics.
 fn drag_error(n: usize) -> f64 {
-    let (result, records) = support::run_recorded(&channel(n));
+    drag_error_of(&channel(n))
+}
+
+fn drag_error_of(scene: &Scene) -> f64 {
+    let (result, records) = support::run_recorded(scene);
     let total = 8.0;
     let last = records.last().expect("a record");
     let m = &result.metrics;
@@ -48,14 +52,35 @@ fn drag_error(n: usize) -> f64 {
 /// Measured (this build): -3.84 % at 16 fluid rows, -6.05 % at 32: the error does NOT fall
 /// with h. The face integral itself is exact for the discrete profile (unit tests in
 /// `output/forces.rs`); the deficit is the grid velocity next to the solid rows, which sits
-/// below the exact parabola's (an open problem of the transfers at staircase solid walls,
-/// not yet diagnosed). Pinned so that a change either way is seen.
+/// below the exact parabola's. Diagnosed in
+/// [`the_deficit_is_the_midpoint_split_at_the_solid_images`]. Pinned so that a change either
+/// way is seen.
 #[test]
 fn wall_drag_error_against_the_body_force_is_pinned() {
     let (e16, e32) = (drag_error(16), drag_error(32));
     println!("drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
     support::assert_pinned("drag error, 16 rows", e16, -0.0384, 0.15);
     support::assert_pinned("drag error, 32 rows", e32, -0.0605, 0.15);
+}
+
+/// The deficit is the `midpoint` pressure split (the default): the particles carry half the
+/// step's impulse `dt (f - grad p / rho) / 2`, which the next step takes off every face after
+/// P2G; but a particle within half a cell of a solid row sends the image `-u_p` (its carried
+/// half with the wrong sign), so the faces next to the wall receive less than the half
+/// impulse that is then taken off, and the fluid loses momentum there every step. With
+/// `pressure_split: end` (nothing carried) the same channels measure -1.53e-4 (16 rows) and
+/// -8.43e-5 (32 rows): the balance to the steady residual. Pinned.
+#[test]
+fn the_deficit_is_the_midpoint_split_at_the_solid_images() {
+    let end = |n: usize| {
+        let mut s = channel(n);
+        s.schemes.pressure_split = PressureSplit::End;
+        drag_error_of(&s)
+    };
+    let (e16, e32) = (end(16), end(32));
+    println!("split end: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
+    support::assert_pinned("drag error, split end, 16 rows", e16, -1.5302e-4, 0.15);
+    support::assert_pinned("drag error, split end, 32 rows", e32, -8.4300e-5, 0.15);
 }
 
 #[test]
