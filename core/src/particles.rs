@@ -125,7 +125,8 @@ impl Particles {
         self.c.resize(self.x.len(), [0.0; 4]);
     }
 
-    /// Seed a k x k lattice in every fluid cell (inside `region` when given), each point
+    /// Seed a k x k lattice in every fluid cell (inside `region` when given; `cut` mode: the
+    /// points in the fluid, `d > 0`), each point
     /// displaced by up to `jitter * l0 / 2` in each direction, with velocity `vel`.
     pub fn seed_lattice(
         grid: &MacGrid,
@@ -152,6 +153,12 @@ impl Particles {
                         }
                         if let Some(r) = region
                             && !(x >= r[0] && x <= r[2] && y >= r[1] && y <= r[3])
+                        {
+                            continue;
+                        }
+                        // cut cells: only lattice points in the fluid
+                        if let Some(c) = &grid.cut
+                            && c.distance([x, y]) <= 0.0
                         {
                             continue;
                         }

@@ -11,12 +11,15 @@
 //! `stencil` (the 5-point viscous neighbours and the divergence), `sampling` (padded fields
 //! and bilinear stencils).
 
+mod cut;
+pub mod cut_stencil;
 mod sampling;
 mod stencil;
 mod surface;
 #[cfg(test)]
 mod tests;
 
+pub use cut::CutGeometry;
 pub use sampling::{PadStencil, Padded, Stencil};
 pub use surface::WallFace;
 
@@ -141,6 +144,8 @@ pub struct MacGrid {
     pub n_solids: usize,
     /// The staircase faces between fluid and solid cells ([`WallFace`]).
     pub surface: Vec<WallFace>,
+    /// The cut-cell geometry (`solids_method: cut` with at least one solid), else None.
+    pub cut: Option<CutGeometry>,
 }
 
 /// Inflow speed (normal, into the domain, L/T) at `s` along a side for a profile with mean
@@ -189,7 +194,7 @@ pub struct Unsupported {
 const GRID_RULES: [&str; 3] = [
     "mps_closed_box",
     "rbf_mq_p2g_closed_box",
-    "cut_cells_not_built",
+    "cut_cells_schemes",
 ];
 
 impl MacGrid {
@@ -197,7 +202,7 @@ impl MacGrid {
     ///
     /// # Errors
     /// [`Unsupported`] when the scene breaks the compatibility rules `mps_closed_box`,
-    /// `rbf_mq_p2g_closed_box` or `cut_cells_not_built` (same pointer and message as
+    /// `rbf_mq_p2g_closed_box` or `cut_cells_schemes` (same pointer and message as
     /// [`Scene::validate`]).
     pub fn from_scene(scene: &Scene) -> Result<MacGrid, Unsupported> {
         if let Some(rule) = crate::scene::compat::RULES
@@ -228,20 +233,51 @@ impl MacGrid {
         );
         let periodic_x = matches!(left, SideKind::Periodic);
         let periodic_y = matches!(bottom, SideKind::Periodic);
-        let owner: Vec<Option<usize>> = (0..ny)
-            .flat_map(|j| (0..nx).map(move |i| (i, j)))
-            .map(|(i, j)| scene.solid_at_cell(i, j))
-            .collect();
+        let (dx, dy) = (
+            scene.domain.width / nx as f64,
+            scene.domain.height / ny as f64,
+        );
+        let (nux, nvy) = (
+            if periodic_x { nx } else { nx + 1 },
+            if periodic_y { ny } else { ny + 1 },
+        );
+        let cut = (scene.solids_method == crate::scene::SolidsMethod::Cut
+            && !scene.solids.is_empty())
+        .then(|| {
+            let union = crate::geometry::shape::Union::new(
+                scene.solids.iter().map(|s| s.shape.clone()).collect(),
+            );
+            CutGeometry::new(union, (nx, ny, dx, dy), nux, nvy)
+        });
+        let owner: Vec<Option<usize>> = match &cut {
+            None => (0..ny)
+                .flat_map(|j| (0..nx).map(move |i| (i, j)))
+                .map(|(i, j)| scene.solid_at_cell(i, j))
+                .collect(),
+            // cut: solid when no face of the cell has fluid; owned by the nearest solid
+            Some(c) => (0..ny)
+                .flat_map(|j| (0..nx).map(move |i| (i, j)))
+                .map(|(i, j)| {
+                    let f = &c.fractions;
+                    let closed = f.u_at(i, j) == 0.0
+                        && f.u_at(i + 1, j) == 0.0
+                        && f.v_at(i, j) == 0.0
+                        && f.v_at(i, j + 1) == 0.0;
+                    let centre = [(i as f64 + 0.5) * dx, (j as f64 + 0.5) * dy];
+                    closed.then(|| c.solids.nearest(centre).1.unwrap_or(0))
+                })
+                .collect(),
+        };
         let solid: Vec<bool> = owner.iter().map(Option::is_some).collect();
         let mut g = MacGrid {
             nx,
             ny,
-            dx: scene.domain.width / nx as f64,
-            dy: scene.domain.height / ny as f64,
+            dx,
+            dy,
             width: scene.domain.width,
             height: scene.domain.height,
-            nux: if periodic_x { nx } else { nx + 1 },
-            nvy: if periodic_y { ny } else { ny + 1 },
+            nux,
+            nvy,
             left,
             right,
             bottom,
@@ -256,8 +292,10 @@ impl MacGrid {
             v_ghosts: Vec::new(),
             n_solids: scene.solids.len(),
             surface: Vec::new(),
+            cut,
         };
         g.classify_faces(scene);
+        g.close_cut_faces();
         g.surface = g.staircase_surface(&owner);
         Ok(g)
     }
@@ -412,6 +450,10 @@ impl MacGrid {
                 f[k] = sign * f[s];
             }
         }
+        // cut cells: the faces beyond the curved wall extrapolate the fluid (zero at the wall)
+        if ghost != Ghost::Copy {
+            self.fill_cut_ghosts(u, v);
+        }
     }
 
     /// Set every fixed face of (u, v) to its prescribed value.
@@ -545,7 +587,10 @@ impl MacGrid {
 
     /// Fluid area, L^2.
     pub fn fluid_area(&self) -> f64 {
-        self.solid.iter().filter(|s| !**s).count() as f64 * self.dx * self.dy
+        match &self.cut {
+            Some(c) => c.fractions.fluid_area(),
+            None => self.solid.iter().filter(|s| !**s).count() as f64 * self.dx * self.dy,
+        }
     }
 
     /// Tangential wall speed of `side` (0 for periodic sides).

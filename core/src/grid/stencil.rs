@@ -100,7 +100,8 @@ impl MacGrid {
         ]
     }
 
-    /// Divergence of the face field in cell (i, j), 1/T.
+    /// Divergence of the face field in cell (i, j), 1/T; in `cut` mode each face flux is
+    /// weighted by its fluid fraction ([`MacGrid::u_weight`]).
     #[inline]
     pub fn divergence(&self, u: &[f64], v: &[f64], i: usize, j: usize) -> f64 {
         let ip = if self.periodic_x() {
@@ -113,6 +114,17 @@ impl MacGrid {
         } else {
             j + 1
         };
+        if let Some(c) = &self.cut {
+            // cut cells: the weighted flux balance sum f u L / (dx dy) (resting solids)
+            let (l, r, b, t) = (
+                j * self.nux + i,
+                j * self.nux + ip,
+                j * self.nx + i,
+                jp * self.nx + i,
+            );
+            return (c.u_weight[r] * u[r] - c.u_weight[l] * u[l]) / self.dx
+                + (c.v_weight[t] * v[t] - c.v_weight[b] * v[b]) / self.dy;
+        }
         (u[j * self.nux + ip] - u[j * self.nux + i]) / self.dx
             + (v[jp * self.nx + i] - v[j * self.nx + i]) / self.dy
     }

@@ -50,11 +50,15 @@ pub fn centre_velocity(grid: &MacGrid, u: &[f64], v: &[f64], c: usize) -> [f64; 
 /// Force of the fluid on each solid, `[F_x, F_y]` per solid in scene order, M L/T^2 per unit
 /// depth, from cell-centred values: `centre(c) = [u, v, p]` of fluid cell `c` (L/T, L/T,
 /// M/(L T^2)); `mu` the dynamic viscosity, M/T. Solids that block no cell get `[0, 0]`.
+/// In `cut` mode the integral runs over the cut segments instead ([`cut_forces`]).
 pub fn staircase_forces(
     grid: &MacGrid,
     mu: f64,
     centre: impl Fn(usize) -> [f64; 3],
 ) -> Vec<[f64; 2]> {
+    if let Some(cut) = &grid.cut {
+        return cut_forces(grid, cut, mu, &centre);
+    }
     let mut f = vec![[0.0; 2]; grid.n_solids];
     for w in &grid.surface {
         let [u1, v1, p1] = centre(w.fluid);
@@ -70,6 +74,72 @@ pub fn staircase_forces(
         };
         f[w.solid][0] += w.length * (-p * w.normal[0] + shear[0]);
         f[w.solid][1] += w.length * (-p * w.normal[1] + shear[1]);
+    }
+    f
+}
+
+/// Bilinear interpolation of the cell-centred values `centre` at `x` (L) over the non-solid
+/// cells of the 2 x 2 block around it (renormalised when some are solid).
+fn sample_centres(grid: &MacGrid, centre: &impl Fn(usize) -> [f64; 3], x: [f64; 2]) -> [f64; 3] {
+    let (fx, fy) = (x[0] / grid.dx - 0.5, x[1] / grid.dy - 0.5);
+    let i0 = (crate::grid::floor(fx).max(0.0) as usize).min(grid.nx - 2);
+    let j0 = (crate::grid::floor(fy).max(0.0) as usize).min(grid.ny - 2);
+    let (tx, ty) = (
+        (fx - i0 as f64).clamp(0.0, 1.0),
+        (fy - j0 as f64).clamp(0.0, 1.0),
+    );
+    let mut acc = [0.0; 3];
+    let mut wsum = 0.0;
+    for (dj, wy) in [(0, 1.0 - ty), (1, ty)] {
+        for (di, wx) in [(0, 1.0 - tx), (1, tx)] {
+            let c = (j0 + dj) * grid.nx + i0 + di;
+            let w = wx * wy;
+            if grid.solid[c] || w == 0.0 {
+                continue;
+            }
+            let val = centre(c);
+            for (a, v) in acc.iter_mut().zip(val) {
+                *a += w * v;
+            }
+            wsum += w;
+        }
+    }
+    if wsum > 0.0 {
+        acc.iter_mut().for_each(|a| *a /= wsum);
+    }
+    acc
+}
+
+/// `cut` mode: the surface integral over the cut segments (docs/design/cut-cells.md section 5),
+/// `F = sum_s L_s [-p(x_s) n_s + mu (du/dn)(x_s)]`, with `x_s` the segment midpoint projected
+/// onto the true surface and `n_s` the exact normal there. Along the normal, samples at
+/// `a = 1.5 h` and `2 a` (bilinear in the cell-centred fields, all of whose cells then lie in
+/// the fluid): `p(x_s) = 2 p_1 - p_2` (linear), `du/dn = (4 u_1 - u_2) / (2 a)` (the quadratic
+/// through the resting wall and the two samples). At a no-slip wall with div u = 0,
+/// `2 mu D n = mu du/dn`.
+pub fn cut_forces(
+    grid: &MacGrid,
+    cut: &crate::grid::CutGeometry,
+    mu: f64,
+    centre: &impl Fn(usize) -> [f64; 3],
+) -> Vec<[f64; 2]> {
+    let mut f = vec![[0.0; 2]; grid.n_solids];
+    let a = 1.5 * grid.dx.max(grid.dy);
+    for seg in &cut.fractions.surface {
+        let mid = [0.5 * (seg.a[0] + seg.b[0]), 0.5 * (seg.a[1] + seg.b[1])];
+        let shape = &cut.solids.shapes[seg.solid];
+        let (d, nm) = (shape.distance(mid), shape.normal(mid));
+        let xs = [mid[0] - d * nm[0], mid[1] - d * nm[1]];
+        let n = shape.normal(xs);
+        let at = |s: f64| sample_centres(grid, centre, [xs[0] + s * n[0], xs[1] + s * n[1]]);
+        let (s1, s2) = (at(a), at(2.0 * a));
+        let p = 2.0 * s1[2] - s2[2];
+        let dudn = [
+            (4.0 * s1[0] - s2[0]) / (2.0 * a),
+            (4.0 * s1[1] - s2[1]) / (2.0 * a),
+        ];
+        f[seg.solid][0] += seg.length * (-p * n[0] + mu * dudn[0]);
+        f[seg.solid][1] += seg.length * (-p * n[1] + mu * dudn[1]);
     }
     f
 }

@@ -273,12 +273,18 @@ pub const RULES: &[Rule] = &[
         example: r#"{"output": {"reference": {"kind": "backward_facing_step"}}}"#,
     },
     Rule {
-        id: "cut_cells_not_built",
+        id: "cut_cells_schemes",
         pointer: "/solids_method",
-        message: "`cut` (face fluid fractions in the projection, docs/design/cut-cells.md) is \
-                  not built yet; use `staircase`",
-        broken: |s| s.solids_method == SolidsMethod::Cut,
-        example: r#"{"solids_method": "cut"}"#,
+        message: "`cut` (docs/design/cut-cells.md) is built for the implicit viscous step \
+                  (`grid_implicit`: the explicit step would need dt <= theta h^2 / (2 nu) on \
+                  a face cut at theta h), the `kernel` P2G and the `bilinear` G2P",
+        broken: |s| {
+            s.solids_method == SolidsMethod::Cut
+                && (s.schemes.viscous != ViscousScheme::GridImplicit
+                    || s.schemes.p2g != P2gScheme::Kernel
+                    || s.schemes.g2p != G2pScheme::Bilinear)
+        },
+        example: r#"{"solids_method": "cut", "schemes": {"viscous": "grid"}}"#,
     },
     Rule {
         id: "dfg_cylinder_steady_only",

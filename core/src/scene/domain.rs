@@ -105,7 +105,8 @@ pub enum SolidsMethod {
     /// Whole cells: a cell is solid when its centre lies inside a solid ([`Solid::contains`]).
     #[default]
     Staircase,
-    /// Cut cells: face fluid fractions in the projection (`docs/design/cut-cells.md`; not
-    /// built yet: refused by the gate rule `cut_cells_not_built`).
+    /// Cut cells (`docs/design/cut-cells.md`): exact face fluid fractions in the projection,
+    /// the quadratic no-slip wall in the implicit viscous step (gate rule
+    /// `cut_cells_schemes`).
     Cut,
 }

@@ -2,10 +2,10 @@
 //! with the wall/solid hit rule and outflow removal. A particle that would cross a wall (or the
 //! wall part of an inflow side) is clamped just inside and loses its wall-normal velocity (else
 //! FLIP keeps it stuck there); one that would enter a solid cell is stopped at the solid's
-//! surface the same way; periodic sides wrap; a particle that leaves through an outflow (or
+//! surface the same way (`cut` mode: at the true surface, [`stop_at_surface`]); periodic sides wrap; a particle that leaves through an outflow (or
 //! back through an inflow) is removed.
 
-use crate::grid::{MacGrid, SideKind};
+use crate::grid::{CutGeometry, MacGrid, SideKind};
 use crate::model::Model;
 use crate::particles::Particles;
 use rayon::prelude::*;
@@ -54,7 +54,9 @@ pub fn advect(m: &mut Model, keep: &mut Vec<bool>, dt: f64) {
                 ny = ny.clamp(my, h - my);
                 *v = 0.0;
             }
-            if g.has_solids && g.solid[g.cell_of(nx, ny)] {
+            if let Some(cut) = &g.cut {
+                (nx, ny) = stop_at_surface(g, cut, (*x, *y), (nx, ny), u, v);
+            } else if g.has_solids && g.solid[g.cell_of(nx, ny)] {
                 (nx, ny) = stop_at_solid(g, (*x, *y), (nx, ny), u, v);
             }
             *x = nx;
@@ -97,4 +99,37 @@ fn stop_at_solid(
         *u = 0.0;
     }
     (x, y)
+}
+
+/// `cut` mode: a move `old -> new` that enters a solid (the first solid interval of the segment,
+/// exact) stops at the hit point pushed `1e-6 h` out along the surface normal, and the particle
+/// loses its wall-normal velocity (the solids rest). A move can only hit when its length is at
+/// least `d(old) + d(new)`, so most particles cost two distance evaluations.
+fn stop_at_surface(
+    g: &MacGrid,
+    cut: &CutGeometry,
+    old: (f64, f64),
+    new: (f64, f64),
+    u: &mut f64,
+    v: &mut f64,
+) -> (f64, f64) {
+    let (a, b) = ([old.0, old.1], [new.0, new.1]);
+    let (d0, d1) = (cut.distance(a), cut.distance(b));
+    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+    if d1 > 0.0 && len < d0.max(0.0) + d1 {
+        return new;
+    }
+    let t = match cut.first_hit(a, b) {
+        Some(t) => t,
+        None if d1 > 0.0 => return new,
+        None => 1.0,
+    };
+    let hit = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    let eps = 1e-6 * g.h();
+    let s = cut.solids.project(hit);
+    let n = cut.solids.normal(hit);
+    let un = *u * n[0] + *v * n[1];
+    *u -= un * n[0];
+    *v -= un * n[1];
+    (s[0] + eps * n[0], s[1] + eps * n[1])
 }

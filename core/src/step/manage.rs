@@ -42,6 +42,15 @@ pub fn manage(
             removed = true;
         }
     }
+    // cut cells: a cell whose centre lies within h/4 of the surface (or in the solid) is not
+    // reseeded (its faces keep the previous grid field, as P2G does for empty faces)
+    if let Some(cut) = &g.cut {
+        let q = 0.25 * g.h();
+        empty.retain(|&c| {
+            let (i, j) = (c % g.nx, c / g.nx);
+            cut.distance([(i as f64 + 0.5) * g.dx, (j as f64 + 0.5) * g.dy]) > q
+        });
+    }
     for &c in empty.iter() {
         let (i, j) = (c % g.nx, c / g.nx);
         let x = (i as f64 + 0.5) * g.dx;

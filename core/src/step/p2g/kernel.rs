@@ -134,7 +134,9 @@ fn image_rules(grid: &MacGrid) -> Vec<[Image; 4]> {
             };
         }
         let c = nj.rem_euclid(ny as isize) as usize * nx + ni.rem_euclid(nx as isize) as usize;
-        if grid.solid[c] {
+        // cut cells: no image across a cell edge (the true surface lies elsewhere; APIC's
+        // affine transfer is exact one-sided for linear fields)
+        if grid.solid[c] && grid.cut.is_none() {
             Image::Solid
         } else {
             Image::None

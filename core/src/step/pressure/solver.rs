@@ -1,6 +1,8 @@
 //! Pressure projection on the MAC grid (seed eq. 3 on the grid).
 //!
 //! Solves `lap phi = div u*` on the fluid cells with `phi = p dt / rho`, zero normal gradient at
+//! (`cut` mode: each face coefficient and flux weighted by the face's fluid fraction f, the
+//! variational form of Batty, Bertails & Bridson 2007; symmetric, still factorised once),
 //! walls, solid surfaces and inflows, `phi = 0` on outflow faces (ghost `-phi`), then corrects `u = u* - grad phi` (discretely divergence-free) and returns
 //! `p = rho phi / dt`. The matrix `-lap` depends only on the cell flags and boundary kinds: it is
 //! assembled and factorised (faer sparse Cholesky, LL^T) **once** and every step costs two
@@ -202,18 +204,30 @@ impl PressureSolver {
             let (i, j) = (c % nx, c / nx);
             let mut diag = 0.0;
             // (face active?, neighbour cell or None = beyond an outflow face, coefficient)
+            // the coefficient is weighted by the face's fluid fraction in `cut` mode (Batty,
+            // Bertails & Bridson 2007; 1 for the staircase, an exact no-op)
+            let (kl, kr) = (j * grid.nux + i, j * grid.nux + right_face(grid, i));
+            let (kb, kt) = (j * nx + i, top_face(grid, j) * nx + i);
             let faces = [
-                (grid.u_active(j * grid.nux + i), left_cell(grid, i, j), ax),
                 (
-                    grid.u_active(j * grid.nux + right_face(grid, i)),
-                    right_cell(grid, i, j),
-                    ax,
+                    grid.u_active(kl),
+                    left_cell(grid, i, j),
+                    ax * grid.u_weight(kl),
                 ),
-                (grid.v_active(j * nx + i), below_cell(grid, i, j), ay),
                 (
-                    grid.v_active(top_face(grid, j) * nx + i),
+                    grid.u_active(kr),
+                    right_cell(grid, i, j),
+                    ax * grid.u_weight(kr),
+                ),
+                (
+                    grid.v_active(kb),
+                    below_cell(grid, i, j),
+                    ay * grid.v_weight(kb),
+                ),
+                (
+                    grid.v_active(kt),
                     above_cell(grid, i, j),
-                    ay,
+                    ay * grid.v_weight(kt),
                 ),
             ];
             for (active, nbc, a) in faces {
@@ -326,8 +340,13 @@ pub fn add_gradient(grid: &MacGrid, p: &[f64], scale: f64, u: &mut [f64], v: &mu
             let il = if i == 0 { nx - 1 } else { i - 1 };
             let ir = if px { i % nx } else { i };
             let (a, b) = (j * nx + il, j * nx + ir);
+            let k = j * grid.nux + i;
+            // cut cells: a face closed by a solid (fraction 0) between two cut cells is fixed
+            if grid.cut.is_some() && !grid.u_active(k) {
+                continue;
+            }
             if fluid(a) && fluid(b) {
-                u[j * grid.nux + i] += scale * (p[b] - p[a]) / grid.dx;
+                u[k] += scale * (p[b] - p[a]) / grid.dx;
             }
         }
     }
@@ -340,6 +359,9 @@ pub fn add_gradient(grid: &MacGrid, p: &[f64], scale: f64, u: &mut [f64], v: &mu
         let ju = if py { j % grid.ny } else { j };
         for i in 0..nx {
             let (a, b) = (jd * nx + i, ju * nx + i);
+            if grid.cut.is_some() && !grid.v_active(j * nx + i) {
+                continue;
+            }
             if fluid(a) && fluid(b) {
                 v[j * nx + i] += scale * (p[b] - p[a]) / grid.dy;
             }

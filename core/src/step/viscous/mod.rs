@@ -3,8 +3,10 @@
 //! CFL-limited only; the default) and `mps` (the seed's MPS Laplacian on the particles, before
 //! P2G). The scene's scheme is resolved once at setup through the registry [`ALL`].
 
+pub mod cut_implicit;
 pub mod grid;
 pub mod grid_implicit;
+pub mod lu;
 pub mod mps;
 
 use crate::grid::MacGrid;
@@ -101,7 +103,11 @@ pub const ALL: [Entry; 3] = [
     Entry {
         name: "grid_implicit",
         scheme: ViscousScheme::GridImplicit,
-        make: |g, _| Box::new(grid_implicit::Implicit::new(g)),
+        make: |g, _| match cut_implicit::CutImplicit::new(g) {
+            // `solids_method: cut`: the Shortley-Weller rows of the curved wall (LU)
+            Some(c) => Box::new(c),
+            None => Box::new(grid_implicit::Implicit::new(g)),
+        },
     },
     Entry {
         name: "mps",
