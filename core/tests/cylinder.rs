@@ -11,16 +11,22 @@ mod support;
 use mlemp_core::reference::dfg::dfg_2d1;
 use std::time::Instant;
 
-/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`.
-fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
+/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`, with
+/// `solids_method` `method` (`staircase` or `cut`).
+fn scene(per_d: usize, t_end: f64, method: &str) -> mlemp_core::Scene {
     let nx = format!("grid.nx={}", 22 * per_d);
     let ny = format!("grid.ny={}", 41 * per_d / 10);
     let t = format!("stop.t_end={t_end}");
-    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t])
+    let m = format!("solids_method={method}");
+    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t, &m])
 }
 
 fn run(per_d: usize, t_end: f64) -> (f64, f64, f64, u64, f64) {
-    let s = scene(per_d, t_end);
+    run_method(per_d, t_end, "staircase")
+}
+
+fn run_method(per_d: usize, t_end: f64, method: &str) -> (f64, f64, f64, u64, f64) {
+    let s = scene(per_d, t_end, method);
     let t0 = Instant::now();
     let (r, _) = support::run_recorded(&s);
     let secs = t0.elapsed().as_secs_f64();
@@ -38,10 +44,12 @@ fn measure_grid_sequence() {
         r.cl.reference(),
         r.delta_p.reference()
     );
+    let method = std::env::var("MLEMP_SOLIDS").unwrap_or_else(|_| "staircase".into());
     for per_d in [10, 20, 40] {
-        let (cd, cl, dp, steps, secs) = run(per_d, 8.0);
+        let (cd, cl, dp, steps, secs) = run_method(per_d, 8.0, &method);
         println!(
-            "per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps {steps} wall_s {secs:.1}"
+            "{method} per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps {steps} \
+             wall_s {secs:.1}"
         );
     }
 }
@@ -55,4 +63,12 @@ fn coarse_grid_numbers_are_pinned() {
     support::assert_pinned("cd, 10 per D", cd, 5.72343, 0.15);
     support::assert_pinned("cl, 10 per D", cl, 0.01959, 0.15);
     support::assert_pinned("delta_p, 10 per D", dp, 0.11804, 0.15);
+}
+
+/// Scratch: the cut method at 10 cells per D.
+#[test]
+#[ignore]
+fn scratch_cut_10() {
+    let (cd, cl, dp, steps, secs) = run_method(10, 8.0, "cut");
+    println!("cut 10: cd {cd:.5} cl {cl:.5} dp {dp:.5} steps {steps} s {secs:.1}");
 }
