@@ -4,7 +4,7 @@
 //! diagnostics' `drag` is that sum (`core/src/output/forces.rs` says why the staircase face
 //! integral meets the balance to the steady residual).
 
-use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid};
+use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid, SolidsMethod};
 use mlemp_core::{Scene, Simulation};
 
 mod support;
@@ -119,4 +119,31 @@ fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
             .iter()
             .all(|d| d.drag.is_none() && d.cd.is_none())
     );
+}
+
+/// The channel in `cut` mode with walls off the grid lines: fluid between y = 1.63 h and
+/// 1.63 h + 1 (the blocks cut the rows next to them at 0.63 and 0.37), split `end`.
+fn cut_channel(n: usize) -> Scene {
+    let mut s = channel(n);
+    let h = 1.0 / n as f64;
+    let y0 = 1.63 * h;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, y0),
+        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.solids_method = SolidsMethod::Cut;
+    s.schemes.pressure_split = PressureSplit::End;
+    s
+}
+
+/// The cut-segment force integral ([`mlemp_core::output::forces::cut_forces`]) on the whole
+/// step: the summed drag against `rho f A` with walls between grid lines. Measured: -1.72 %
+/// at 16 fluid rows, -0.185 % at 32 (observed order 3.2: the error of the sampled profile
+/// along the normal falls faster than h). Pinned within 15 %.
+#[test]
+fn cut_walls_off_the_grid_balance_the_body_force() {
+    let (e16, e32) = (drag_error_of(&cut_channel(16)), drag_error_of(&cut_channel(32)));
+    println!("cut channel: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
+    support::assert_pinned("cut drag error, 16 rows", e16, -1.7224e-2, 0.15);
+    support::assert_pinned("cut drag error, 32 rows", e32, -1.8537e-3, 0.15);
 }
