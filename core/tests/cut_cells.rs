@@ -111,3 +111,51 @@ fn a_sliver_factorises_without_nan() {
     );
     assert!(r.metrics.values().all(|m| m.is_finite()), "{:?}", r.metrics);
 }
+
+/// Median wall milliseconds per step of `scene` over `repeats` blocks of `steps` steps, after
+/// `warm` steps (the viscous factors of the dt ladder are built in the first steps).
+fn ms_per_step(scene: &mlemp_core::Scene, warm: usize, steps: usize, repeats: usize) -> Vec<f64> {
+    let mut sim = mlemp_core::Simulation::new(scene).expect("setup");
+    for _ in 0..warm {
+        sim.advance().expect("step");
+    }
+    (0..repeats)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            for _ in 0..steps {
+                sim.advance().expect("step");
+            }
+            t0.elapsed().as_secs_f64() * 1e3 / steps as f64
+        })
+        .collect()
+}
+
+/// The cost of a cut-cell step against a staircase step on the same grid (DFG 2D-1, 20 cells
+/// per D, from t = 0), median of 5 blocks of 20 steps after 40; prints both and the ratio
+/// (docs/cylinder.md).
+#[test]
+#[ignore = "timing: run alone, --release or the test profile"]
+fn step_cost_against_the_staircase() {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for per_d in [20, 40] {
+        let cut = dfg(per_d, &[]);
+        let stair = support::case(
+            "cylinder-dfg-2d1",
+            &[
+                &format!("grid.nx={}", 22 * per_d),
+                &format!("grid.ny={}", 41 * per_d / 10),
+            ],
+        );
+        let (c, s) = (
+            median(ms_per_step(&cut, 40, 20, 5)),
+            median(ms_per_step(&stair, 40, 20, 5)),
+        );
+        println!(
+            "per_d {per_d}: cut {c:.2} ms/step, staircase {s:.2} ms/step, ratio {:.3}",
+            c / s
+        );
+    }
+}

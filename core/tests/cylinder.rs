@@ -14,11 +14,17 @@ use std::time::Instant;
 /// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`, with
 /// `solids_method` `method` (`staircase` or `cut`).
 fn scene(per_d: usize, t_end: f64, method: &str) -> mlemp_core::Scene {
+    scene_split(per_d, t_end, method, "midpoint")
+}
+
+/// [`scene`] with `schemes.pressure_split` `split` (`midpoint`, the default, or `end`).
+fn scene_split(per_d: usize, t_end: f64, method: &str, split: &str) -> mlemp_core::Scene {
     let nx = format!("grid.nx={}", 22 * per_d);
     let ny = format!("grid.ny={}", 41 * per_d / 10);
     let t = format!("stop.t_end={t_end}");
     let m = format!("solids_method={method}");
-    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t, &m])
+    let p = format!("schemes.pressure_split={split}");
+    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t, &m, &p])
 }
 
 fn run(per_d: usize, t_end: f64) -> (f64, f64, f64, u64, f64) {
@@ -26,9 +32,12 @@ fn run(per_d: usize, t_end: f64) -> (f64, f64, f64, u64, f64) {
 }
 
 fn run_method(per_d: usize, t_end: f64, method: &str) -> (f64, f64, f64, u64, f64) {
-    let s = scene(per_d, t_end, method);
+    run_scene(&scene(per_d, t_end, method))
+}
+
+fn run_scene(s: &mlemp_core::Scene) -> (f64, f64, f64, u64, f64) {
     let t0 = Instant::now();
-    let (r, _) = support::run_recorded(&s);
+    let (r, _) = support::run_recorded(s);
     let secs = t0.elapsed().as_secs_f64();
     let m = &r.metrics;
     (m["cd"], m["cl"], m["delta_p"], r.steps, secs)
@@ -44,12 +53,14 @@ fn measure_grid_sequence() {
         r.cl.reference(),
         r.delta_p.reference()
     );
+    // MLEMP_SOLIDS=staircase|cut, MLEMP_SPLIT=midpoint|end (the defaults: the case's)
     let method = std::env::var("MLEMP_SOLIDS").unwrap_or_else(|_| "staircase".into());
+    let split = std::env::var("MLEMP_SPLIT").unwrap_or_else(|_| "midpoint".into());
     for per_d in [10, 20, 40] {
-        let (cd, cl, dp, steps, secs) = run_method(per_d, 8.0, &method);
+        let (cd, cl, dp, steps, secs) = run_scene(&scene_split(per_d, 8.0, &method, &split));
         println!(
-            "{method} per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps {steps} \
-             wall_s {secs:.1}"
+            "{method} {split} per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps \
+             {steps} wall_s {secs:.1}"
         );
     }
 }
@@ -65,10 +76,21 @@ fn coarse_grid_numbers_are_pinned() {
     support::assert_pinned("delta_p, 10 per D", dp, 0.11804, 0.15);
 }
 
-/// Scratch: the cut method at 10 cells per D.
+/// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits.
+/// Measured (this build, test profile, about 4-5 s each): `midpoint` (the case's default) cd
+/// 5.20598 (-6.7 %), cl 0.00159, delta_p 0.11724 (-0.24 %); `end` cd 5.55904 (-0.37 %), cl
+/// 0.00132, delta_p 0.11802 (+0.43 %). cd and delta_p pinned within 2 % (the size of the
+/// errors that matter), cl (far below its reference at this grid) within 30 %.
 #[test]
-#[ignore]
-fn scratch_cut_10() {
-    let (cd, cl, dp, steps, secs) = run_method(10, 8.0, "cut");
-    println!("cut 10: cd {cd:.5} cl {cl:.5} dp {dp:.5} steps {steps} s {secs:.1}");
+fn coarse_grid_cut_numbers_are_pinned() {
+    for (split, cd_m, cl_m, dp_m) in [
+        ("midpoint", 5.20598, 0.00159, 0.11724),
+        ("end", 5.55904, 0.00132, 0.11802),
+    ] {
+        let (cd, cl, dp, _, _) = run_scene(&scene_split(10, 8.0, "cut", split));
+        println!("cut {split}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
+        support::assert_pinned(&format!("cut {split} cd"), cd, cd_m, 0.02);
+        support::assert_pinned(&format!("cut {split} cl"), cl, cl_m, 0.3);
+        support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.02);
+    }
 }

@@ -142,7 +142,10 @@ fn cut_channel(n: usize) -> Scene {
 /// along the normal falls faster than h). Pinned within 15 %.
 #[test]
 fn cut_walls_off_the_grid_balance_the_body_force() {
-    let (e16, e32) = (drag_error_of(&cut_channel(16)), drag_error_of(&cut_channel(32)));
+    let (e16, e32) = (
+        drag_error_of(&cut_channel(16)),
+        drag_error_of(&cut_channel(32)),
+    );
     println!("cut channel: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
     support::assert_pinned("cut drag error, 16 rows", e16, -1.7224e-2, 0.15);
     support::assert_pinned("cut drag error, 32 rows", e32, -1.8537e-3, 0.15);

@@ -281,7 +281,7 @@ mod tests {
                 let Some(o) = idx[s ^ 1].filter(|&o| index[o] != usize::MAX) else {
                     continue;
                 };
-                if t >= 1.0 || t < 0.05 {
+                if !(0.05..1.0).contains(&t) {
                     continue;
                 }
                 let h = e[0].abs() + e[1].abs();
