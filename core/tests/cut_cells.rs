@@ -159,3 +159,70 @@ fn step_cost_against_the_staircase() {
         );
     }
 }
+
+/// Particle volume (`N l0^2` over the fluid area) over 10 flow-throughs: a body-force
+/// channel, periodic in x, around a circle (r = 0.15 at the centre of the unit box, 32 x 32,
+/// nu 0.01, f 0.02: mean speed 0.027, Re about 0.8 on the diameter), split `end`. Returns
+/// (min, max, last) of the particle volume over the run.
+fn volume_run(method: SolidsMethod) -> (f64, f64, f64) {
+    let mut s = mlemp_core::Scene::default();
+    s.grid.nx = 32;
+    s.grid.ny = 32;
+    s.boundaries.left = mlemp_core::scene::Boundary::Periodic;
+    s.boundaries.right = mlemp_core::scene::Boundary::Periodic;
+    s.solids = vec![Solid::new(Shape::Circle(Circle {
+        centre: [0.5, 0.5],
+        radius: 0.15,
+    }))];
+    s.solids_method = method;
+    s.schemes.pressure_split = mlemp_core::scene::PressureSplit::End;
+    s.fluid.viscosity = 0.01;
+    s.body_force = [0.02, 0.0];
+    s.output.every = 5;
+    // the mean speed U through the first column (no solid there) after t = 20 sets the
+    // flow-through time 1 / U
+    s.stop.t_end = 20.0;
+    let mut sim = mlemp_core::Simulation::new(&s).expect("setup");
+    let mut rec = support::Records::default();
+    sim.run(&mut rec);
+    let f = sim.fields();
+    let u_mean = (0..s.grid.ny)
+        .map(|j| f.fields.u[j * s.grid.nx])
+        .sum::<f64>()
+        / s.grid.ny as f64;
+    s.stop.t_end = 10.0 / u_mean;
+    println!("mean speed {u_mean:.4}, t_end {:.1}", s.stop.t_end);
+    let (_, rec) = support::run_recorded(&s);
+    let vols: Vec<f64> = rec.iter().map(|d| d.particle_volume).collect();
+    let (lo, hi) = vols
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+    let ke = rec.last().expect("record").kinetic_energy;
+    println!(
+        "particle volume first {:.4} min {lo:.4} max {hi:.4} last {:.4}; kinetic energy {ke:.4e}",
+        vols[0],
+        vols[vols.len() - 1]
+    );
+    (lo, hi, vols[vols.len() - 1])
+}
+
+/// The bar is 3 %. **Not met, by either method.** Measured (min, max, last): staircase
+/// 0.9438, 1.0166, 0.9892; cut 0.8365, 1.0067, 0.8732. The loss is the particle management
+/// (the 2 k^2 cap removes particles where the flow converges, an empty cell gets one particle
+/// back), which the cut cells make worse next to the curved wall, where empty cells whose
+/// centre lies within h/4 of the surface are not reseeded. Tried: reseeding those at the one
+/// of their centre and quarter points farthest in the fluid raised the cut minimum to 0.8859
+/// (last 0.9345), still short of the bar, and moved the DFG 10-per-D cl from 0.0016 to
+/// -0.0101 (noise level); not kept, the DFG table was measured without it. Pinned (2 %), so
+/// a fix shows.
+#[test]
+#[ignore = "14 s: particle volume over 10 flow-throughs (bar not met, pinned)"]
+fn particle_volume_over_10_flow_throughs_is_pinned() {
+    let st = volume_run(SolidsMethod::Staircase);
+    let cut = volume_run(SolidsMethod::Cut);
+    println!("staircase {st:?} cut {cut:?}");
+    support::assert_pinned("staircase min volume", st.0, 0.9438, 0.02);
+    support::assert_pinned("staircase last volume", st.2, 0.9892, 0.02);
+    support::assert_pinned("cut min volume", cut.0, 0.8365, 0.02);
+    support::assert_pinned("cut last volume", cut.2, 0.8732, 0.02);
+}
