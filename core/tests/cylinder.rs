@@ -94,3 +94,15 @@ fn coarse_grid_cut_numbers_are_pinned() {
         support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.02);
     }
 }
+
+/// Cut cells, split `end`, 20 cells per D (about 40 s): measured cd 5.52269 (-1.02 %), cl
+/// 0.01282 (+20.7 %), delta_p 0.11676 (-0.65 %) (docs/cylinder.md). cd and delta_p pinned
+/// within 1 %, cl within 10 %.
+#[test]
+#[ignore = "40 s: cut cells at 20 cells per D"]
+fn cut_20_per_d_numbers_are_pinned() {
+    let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "end"));
+    support::assert_pinned("cut end cd, 20 per D", cd, 5.52269, 0.01);
+    support::assert_pinned("cut end cl, 20 per D", cl, 0.01282, 0.1);
+    support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11676, 0.01);
+}
