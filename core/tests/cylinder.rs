@@ -11,18 +11,33 @@ mod support;
 use mlemp_core::reference::dfg::dfg_2d1;
 use std::time::Instant;
 
-/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`.
-fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
+/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`, with
+/// `solids_method` `method` (`staircase` or `cut`).
+fn scene(per_d: usize, t_end: f64, method: &str) -> mlemp_core::Scene {
+    scene_split(per_d, t_end, method, "midpoint")
+}
+
+/// [`scene`] with `schemes.pressure_split` `split` (`midpoint`, the default, or `end`).
+fn scene_split(per_d: usize, t_end: f64, method: &str, split: &str) -> mlemp_core::Scene {
     let nx = format!("grid.nx={}", 22 * per_d);
     let ny = format!("grid.ny={}", 41 * per_d / 10);
     let t = format!("stop.t_end={t_end}");
-    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t])
+    let m = format!("solids_method={method}");
+    let p = format!("schemes.pressure_split={split}");
+    support::case("cylinder-dfg-2d1", &[&nx, &ny, &t, &m, &p])
 }
 
 fn run(per_d: usize, t_end: f64) -> (f64, f64, f64, u64, f64) {
-    let s = scene(per_d, t_end);
+    run_method(per_d, t_end, "staircase")
+}
+
+fn run_method(per_d: usize, t_end: f64, method: &str) -> (f64, f64, f64, u64, f64) {
+    run_scene(&scene(per_d, t_end, method))
+}
+
+fn run_scene(s: &mlemp_core::Scene) -> (f64, f64, f64, u64, f64) {
     let t0 = Instant::now();
-    let (r, _) = support::run_recorded(&s);
+    let (r, _) = support::run_recorded(s);
     let secs = t0.elapsed().as_secs_f64();
     let m = &r.metrics;
     (m["cd"], m["cl"], m["delta_p"], r.steps, secs)
@@ -38,10 +53,14 @@ fn measure_grid_sequence() {
         r.cl.reference(),
         r.delta_p.reference()
     );
+    // MLEMP_SOLIDS=staircase|cut, MLEMP_SPLIT=midpoint|end (the defaults: the case's)
+    let method = std::env::var("MLEMP_SOLIDS").unwrap_or_else(|_| "staircase".into());
+    let split = std::env::var("MLEMP_SPLIT").unwrap_or_else(|_| "midpoint".into());
     for per_d in [10, 20, 40] {
-        let (cd, cl, dp, steps, secs) = run(per_d, 8.0);
+        let (cd, cl, dp, steps, secs) = run_scene(&scene_split(per_d, 8.0, &method, &split));
         println!(
-            "per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps {steps} wall_s {secs:.1}"
+            "{method} {split} per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps \
+             {steps} wall_s {secs:.1}"
         );
     }
 }
@@ -55,4 +74,35 @@ fn coarse_grid_numbers_are_pinned() {
     support::assert_pinned("cd, 10 per D", cd, 5.72343, 0.15);
     support::assert_pinned("cl, 10 per D", cl, 0.01959, 0.15);
     support::assert_pinned("delta_p, 10 per D", dp, 0.11804, 0.15);
+}
+
+/// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits.
+/// Measured (this build, test profile, about 4-5 s each): `midpoint` (the case's default) cd
+/// 5.20598 (-6.7 %), cl 0.00159, delta_p 0.11724 (-0.24 %); `end` cd 5.55904 (-0.37 %), cl
+/// 0.00132, delta_p 0.11802 (+0.43 %). cd and delta_p pinned within 2 % (the size of the
+/// errors that matter), cl (far below its reference at this grid) within 30 %.
+#[test]
+fn coarse_grid_cut_numbers_are_pinned() {
+    for (split, cd_m, cl_m, dp_m) in [
+        ("midpoint", 5.20598, 0.00159, 0.11724),
+        ("end", 5.55904, 0.00132, 0.11802),
+    ] {
+        let (cd, cl, dp, _, _) = run_scene(&scene_split(10, 8.0, "cut", split));
+        println!("cut {split}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
+        support::assert_pinned(&format!("cut {split} cd"), cd, cd_m, 0.02);
+        support::assert_pinned(&format!("cut {split} cl"), cl, cl_m, 0.3);
+        support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.02);
+    }
+}
+
+/// Cut cells, split `end`, 20 cells per D (about 40 s): measured cd 5.52269 (-1.02 %), cl
+/// 0.01282 (+20.7 %), delta_p 0.11676 (-0.65 %) (docs/cylinder.md). cd and delta_p pinned
+/// within 1 %, cl within 10 %.
+#[test]
+#[ignore = "40 s: cut cells at 20 cells per D"]
+fn cut_20_per_d_numbers_are_pinned() {
+    let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "end"));
+    support::assert_pinned("cut end cd, 20 per D", cd, 5.52269, 0.01);
+    support::assert_pinned("cut end cl, 20 per D", cl, 0.01282, 0.1);
+    support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11676, 0.01);
 }

@@ -4,7 +4,7 @@
 //! diagnostics' `drag` is that sum (`core/src/output/forces.rs` says why the staircase face
 //! integral meets the balance to the steady residual).
 
-use mlemp_core::scene::{Boundary, Forces, Solid};
+use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid, SolidsMethod};
 use mlemp_core::{Scene, Simulation};
 
 mod support;
@@ -36,7 +36,11 @@ fn channel(n: usize) -> Scene {
 
 /// Relative error of the summed drag against `rho f A`, and the run's metrics.
 fn drag_error(n: usize) -> f64 {
-    let (result, records) = support::run_recorded(&channel(n));
+    drag_error_of(&channel(n))
+}
+
+fn drag_error_of(scene: &Scene) -> f64 {
+    let (result, records) = support::run_recorded(scene);
     let total = 8.0;
     let last = records.last().expect("a record");
     let m = &result.metrics;
@@ -48,14 +52,35 @@ fn drag_error(n: usize) -> f64 {
 /// Measured (this build): -3.84 % at 16 fluid rows, -6.05 % at 32: the error does NOT fall
 /// with h. The face integral itself is exact for the discrete profile (unit tests in
 /// `output/forces.rs`); the deficit is the grid velocity next to the solid rows, which sits
-/// below the exact parabola's (an open problem of the transfers at staircase solid walls,
-/// not yet diagnosed). Pinned so that a change either way is seen.
+/// below the exact parabola's. Diagnosed in
+/// [`the_deficit_is_the_midpoint_split_at_the_solid_images`]. Pinned so that a change either
+/// way is seen.
 #[test]
 fn wall_drag_error_against_the_body_force_is_pinned() {
     let (e16, e32) = (drag_error(16), drag_error(32));
     println!("drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
     support::assert_pinned("drag error, 16 rows", e16, -0.0384, 0.15);
     support::assert_pinned("drag error, 32 rows", e32, -0.0605, 0.15);
+}
+
+/// The deficit is the `midpoint` pressure split (the default): the particles carry half the
+/// step's impulse `dt (f - grad p / rho) / 2`, which the next step takes off every face after
+/// P2G; but a particle within half a cell of a solid row sends the image `-u_p` (its carried
+/// half with the wrong sign), so the faces next to the wall receive less than the half
+/// impulse that is then taken off, and the fluid loses momentum there every step. With
+/// `pressure_split: end` (nothing carried) the same channels measure -1.53e-4 (16 rows) and
+/// -8.43e-5 (32 rows): the balance to the steady residual. Pinned.
+#[test]
+fn the_deficit_is_the_midpoint_split_at_the_solid_images() {
+    let end = |n: usize| {
+        let mut s = channel(n);
+        s.schemes.pressure_split = PressureSplit::End;
+        drag_error_of(&s)
+    };
+    let (e16, e32) = (end(16), end(32));
+    println!("split end: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
+    support::assert_pinned("drag error, split end, 16 rows", e16, -1.5302e-4, 0.15);
+    support::assert_pinned("drag error, split end, 32 rows", e32, -8.4300e-5, 0.15);
 }
 
 #[test]
@@ -94,4 +119,34 @@ fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
             .iter()
             .all(|d| d.drag.is_none() && d.cd.is_none())
     );
+}
+
+/// The channel in `cut` mode with walls off the grid lines: fluid between y = 1.63 h and
+/// 1.63 h + 1 (the blocks cut the rows next to them at 0.63 and 0.37), split `end`.
+fn cut_channel(n: usize) -> Scene {
+    let mut s = channel(n);
+    let h = 1.0 / n as f64;
+    let y0 = 1.63 * h;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, y0),
+        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.solids_method = SolidsMethod::Cut;
+    s.schemes.pressure_split = PressureSplit::End;
+    s
+}
+
+/// The cut-segment force integral ([`mlemp_core::output::forces::cut_forces`]) on the whole
+/// step: the summed drag against `rho f A` with walls between grid lines. Measured: -1.72 %
+/// at 16 fluid rows, -0.185 % at 32 (observed order 3.2: the error of the sampled profile
+/// along the normal falls faster than h). Pinned within 15 %.
+#[test]
+fn cut_walls_off_the_grid_balance_the_body_force() {
+    let (e16, e32) = (
+        drag_error_of(&cut_channel(16)),
+        drag_error_of(&cut_channel(32)),
+    );
+    println!("cut channel: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
+    support::assert_pinned("cut drag error, 16 rows", e16, -1.7224e-2, 0.15);
+    support::assert_pinned("cut drag error, 32 rows", e32, -1.8537e-3, 0.15);
 }

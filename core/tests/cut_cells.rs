@@ -1,0 +1,228 @@
+//! `solids_method: cut` (docs/design/cut-cells.md): the weighted projection with a circle
+//! (discrete divergence and flux balance at round-off), a 1e-12 sliver, and the whole step on
+//! the DFG channel.
+
+mod support;
+
+use mlemp_core::geometry::shape::{Circle, Shape};
+use mlemp_core::grid::{Ghost, MacGrid};
+use mlemp_core::particles::SplitMix64;
+use mlemp_core::pressure::PressureSolver;
+use mlemp_core::scene::{Solid, SolidsMethod};
+
+/// The DFG 2D-1 channel at `per_d` cells per D, cut cells.
+fn dfg(per_d: usize, overrides: &[&str]) -> mlemp_core::Scene {
+    let nx = format!("grid.nx={}", 22 * per_d);
+    let ny = format!("grid.ny={}", 41 * per_d / 10);
+    let mut o = vec![nx.as_str(), ny.as_str(), "solids_method=\"cut\""];
+    o.extend_from_slice(overrides);
+    support::case("cylinder-dfg-2d1", &o)
+}
+
+/// Project a random field; returns (max |div| h / |u|max after, flux imbalance / inflow).
+fn project_random(grid: &MacGrid, seed: u64) -> (f64, f64, Vec<f64>) {
+    let mut ps = PressureSolver::new(grid).expect("factorises");
+    let mut rng = SplitMix64(seed);
+    let mut u: Vec<f64> = (0..grid.n_u()).map(|_| rng.next_f64() - 0.5).collect();
+    let mut v: Vec<f64> = (0..grid.n_v()).map(|_| rng.next_f64() - 0.5).collect();
+    grid.apply_fixed(&mut u, &mut v);
+    grid.fill_ghosts(&mut u, &mut v, Ghost::Mirror);
+    let mut p = vec![0.0; grid.n_cells()];
+    let info = ps.project(grid, &mut u, &mut v, &mut p, 0.01, 1.0);
+    let umax = u.iter().chain(&v).fold(0.0f64, |m, x| m.max(x.abs()));
+    let rel = info.div_after * grid.h() / umax;
+    let q_in = grid.inflow_flux();
+    let balance = (q_in - grid.outflow_flux(&u, &v)).abs() / q_in.abs();
+    (rel, balance, p)
+}
+
+/// Measured (relative divergence max |D_c| h / |u|max; flux imbalance / inflow): 2.3e-13 and
+/// 1.3e-12 at 10 cells per D, 5.6e-13 and 7.1e-12 at 20, the staircase's own round-off on the
+/// same field (1.6e-13 / 2.1e-12, 5.7e-13 / 8.1e-12).
+#[test]
+fn projection_with_a_circle_is_divergence_free_to_round_off() {
+    for per_d in [10, 20] {
+        let s = dfg(per_d, &[]);
+        let g = MacGrid::from_scene(&s).expect("grid");
+        let c = g.cut.as_ref().expect("cut geometry");
+        // the circle cuts faces into fractions strictly between 0 and 1
+        let cut_faces = c.u_weight.iter().filter(|w| **w > 0.0 && **w < 1.0).count();
+        assert!(cut_faces >= per_d, "{cut_faces} cut u-faces");
+        let (rel, balance, p) = project_random(&g, 11);
+        // the staircase on the same grid and field, for the size of round-off
+        let stair = MacGrid::from_scene(&support::case(
+            "cylinder-dfg-2d1",
+            &[
+                &format!("grid.nx={}", 22 * per_d),
+                &format!("grid.ny={}", 41 * per_d / 10),
+            ],
+        ))
+        .expect("grid");
+        let (srel, sbal, _) = project_random(&stair, 11);
+        println!(
+            "per_d {per_d}: relative divergence {rel:.2e} (staircase {srel:.2e}), flux \
+             balance {balance:.2e} (staircase {sbal:.2e})"
+        );
+        assert!(rel < 1e-12, "divergence {rel}");
+        assert!(balance < 1e-11, "flux balance {balance}");
+        assert!(p.iter().zip(&g.solid).all(|(p, s)| *s || p.is_finite()));
+    }
+}
+
+/// A circle whose surface passes 1e-12 h outside a grid node: the faces at that node keep
+/// fluid fractions of about 1e-12, which the projection takes as weights without a
+/// threshold. The matrix factorises, the pressure is finite, the divergence stays at
+/// round-off.
+#[test]
+fn a_sliver_factorises_without_nan() {
+    let mut s = dfg(10, &[]);
+    let h = 0.01;
+    let r = 0.05;
+    // the node (0.25, 0.25) at distance r (1 + 1e-12 h / r) from the centre, along 45 degrees
+    let d = (r + 1e-12 * h) / 2f64.sqrt();
+    s.solids = vec![Solid::new(Shape::Circle(Circle {
+        centre: [0.25 - d, 0.25 - d],
+        radius: r,
+    }))];
+    assert_eq!(s.solids_method, SolidsMethod::Cut);
+    assert!(s.validate().is_empty(), "{:?}", s.validate());
+    let g = MacGrid::from_scene(&s).expect("grid");
+    let c = g.cut.as_ref().expect("cut");
+    let smallest = c
+        .u_weight
+        .iter()
+        .chain(&c.v_weight)
+        .filter(|w| **w > 0.0)
+        .fold(1.0f64, |m, w| m.min(*w));
+    println!("smallest positive face fraction {smallest:.3e}");
+    assert!(smallest > 0.0 && smallest < 1e-10, "{smallest}");
+    let (rel, balance, p) = project_random(&g, 5);
+    // measured 1.8e-13 and 1.1e-12: the 1e-12 weights cost a digit of the flux balance
+    println!("relative divergence {rel:.2e}, flux balance {balance:.2e}");
+    assert!(rel < 1e-12 && balance < 1e-11, "{rel} {balance}");
+    assert!(p.iter().zip(&g.solid).all(|(p, s)| *s || p.is_finite()));
+    // and the whole step runs
+    s.stop.t_end = 0.05;
+    s.output.average_over = None;
+    let (r, rec) = support::run_recorded(&s);
+    assert!(
+        rec.iter()
+            .all(|d| d.kinetic_energy.is_finite() && d.div_grid_max < 1e-9)
+    );
+    assert!(r.metrics.values().all(|m| m.is_finite()), "{:?}", r.metrics);
+}
+
+/// Median wall milliseconds per step of `scene` over `repeats` blocks of `steps` steps, after
+/// `warm` steps (the viscous factors of the dt ladder are built in the first steps).
+fn ms_per_step(scene: &mlemp_core::Scene, warm: usize, steps: usize, repeats: usize) -> Vec<f64> {
+    let mut sim = mlemp_core::Simulation::new(scene).expect("setup");
+    for _ in 0..warm {
+        sim.advance().expect("step");
+    }
+    (0..repeats)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            for _ in 0..steps {
+                sim.advance().expect("step");
+            }
+            t0.elapsed().as_secs_f64() * 1e3 / steps as f64
+        })
+        .collect()
+}
+
+/// The cost of a cut-cell step against a staircase step on the same grid (DFG 2D-1, 20 cells
+/// per D, from t = 0), median of 5 blocks of 20 steps after 40; prints both and the ratio
+/// (docs/cylinder.md).
+#[test]
+#[ignore = "timing: run alone, --release or the test profile"]
+fn step_cost_against_the_staircase() {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for per_d in [20, 40] {
+        let cut = dfg(per_d, &[]);
+        let stair = support::case(
+            "cylinder-dfg-2d1",
+            &[
+                &format!("grid.nx={}", 22 * per_d),
+                &format!("grid.ny={}", 41 * per_d / 10),
+            ],
+        );
+        let (c, s) = (
+            median(ms_per_step(&cut, 40, 20, 5)),
+            median(ms_per_step(&stair, 40, 20, 5)),
+        );
+        println!(
+            "per_d {per_d}: cut {c:.2} ms/step, staircase {s:.2} ms/step, ratio {:.3}",
+            c / s
+        );
+    }
+}
+
+/// Particle volume (`N l0^2` over the fluid area) over 10 flow-throughs: a body-force
+/// channel, periodic in x, around a circle (r = 0.15 at the centre of the unit box, 32 x 32,
+/// nu 0.01, f 0.02: mean speed 0.027, Re about 0.8 on the diameter), split `end`. Returns
+/// (min, max, last) of the particle volume over the run.
+fn volume_run(method: SolidsMethod) -> (f64, f64, f64) {
+    let mut s = mlemp_core::Scene::default();
+    s.grid.nx = 32;
+    s.grid.ny = 32;
+    s.boundaries.left = mlemp_core::scene::Boundary::Periodic;
+    s.boundaries.right = mlemp_core::scene::Boundary::Periodic;
+    s.solids = vec![Solid::new(Shape::Circle(Circle {
+        centre: [0.5, 0.5],
+        radius: 0.15,
+    }))];
+    s.solids_method = method;
+    s.schemes.pressure_split = mlemp_core::scene::PressureSplit::End;
+    s.fluid.viscosity = 0.01;
+    s.body_force = [0.02, 0.0];
+    s.output.every = 5;
+    // the mean speed U through the first column (no solid there) after t = 20 sets the
+    // flow-through time 1 / U
+    s.stop.t_end = 20.0;
+    let mut sim = mlemp_core::Simulation::new(&s).expect("setup");
+    let mut rec = support::Records::default();
+    sim.run(&mut rec);
+    let f = sim.fields();
+    let u_mean = (0..s.grid.ny)
+        .map(|j| f.fields.u[j * s.grid.nx])
+        .sum::<f64>()
+        / s.grid.ny as f64;
+    s.stop.t_end = 10.0 / u_mean;
+    println!("mean speed {u_mean:.4}, t_end {:.1}", s.stop.t_end);
+    let (_, rec) = support::run_recorded(&s);
+    let vols: Vec<f64> = rec.iter().map(|d| d.particle_volume).collect();
+    let (lo, hi) = vols
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+    let ke = rec.last().expect("record").kinetic_energy;
+    println!(
+        "particle volume first {:.4} min {lo:.4} max {hi:.4} last {:.4}; kinetic energy {ke:.4e}",
+        vols[0],
+        vols[vols.len() - 1]
+    );
+    (lo, hi, vols[vols.len() - 1])
+}
+
+/// The issue's bar is 3 %. **Not met, by either method.** Measured (min, max, last): staircase
+/// 0.9438, 1.0166, 0.9892; cut 0.8365, 1.0067, 0.8732. The loss is the particle management
+/// (the 2 k^2 cap removes particles where the flow converges, an empty cell gets one particle
+/// back), which the cut cells make worse next to the curved wall, where empty cells whose
+/// centre lies within h/4 of the surface are not reseeded. Tried: reseeding those at the one
+/// of their centre and quarter points farthest in the fluid raised the cut minimum to 0.8859
+/// (last 0.9345), still short of the bar, and moved the DFG 10-per-D cl from 0.0016 to
+/// -0.0101 (noise level); not kept, the DFG table was measured without it. Pinned (2 %), so
+/// a fix shows.
+#[test]
+#[ignore = "14 s: particle volume over 10 flow-throughs (bar not met, pinned)"]
+fn particle_volume_over_10_flow_throughs_is_pinned() {
+    let st = volume_run(SolidsMethod::Staircase);
+    let cut = volume_run(SolidsMethod::Cut);
+    println!("staircase {st:?} cut {cut:?}");
+    support::assert_pinned("staircase min volume", st.0, 0.9438, 0.02);
+    support::assert_pinned("staircase last volume", st.2, 0.9892, 0.02);
+    support::assert_pinned("cut min volume", cut.0, 0.8365, 0.02);
+    support::assert_pinned("cut last volume", cut.2, 0.8732, 0.02);
+}
