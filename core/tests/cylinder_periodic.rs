@@ -30,7 +30,12 @@ fn the_force_history_survives_a_checkpoint() {
     let cp = whole.checkpoint();
     let h = cp.history.as_ref().expect("2D-2 keeps a force history");
     assert_eq!(h.len() as u64, r.steps, "one sample per step");
-    assert!(h.cd.iter().chain(&h.cl).chain(&h.delta_p).all(|x| x.is_finite()));
+    assert!(
+        h.cd.iter()
+            .chain(&h.cl)
+            .chain(&h.delta_p)
+            .all(|x| x.is_finite())
+    );
 
     let mut first = s.clone();
     first.stop.max_steps = r.steps / 2;
@@ -65,7 +70,21 @@ fn measure_2d2() {
         .unwrap_or(10.0);
     for n in per_d {
         let t0 = Instant::now();
-        let mut sim = Simulation::new(&scene(n, t_end)).expect("setup");
+        // MLEMP_SOLIDS=staircase|cut, MLEMP_SPLIT=midpoint|end (defaults: the case's)
+        let method = std::env::var("MLEMP_SOLIDS").unwrap_or_else(|_| "staircase".into());
+        let split = std::env::var("MLEMP_SPLIT").unwrap_or_else(|_| "midpoint".into());
+        let s = support::case(
+            "cylinder-dfg-2d2",
+            &[
+                &format!("grid.nx={}", 22 * n),
+                &format!("grid.ny={}", 41 * n / 10),
+                &format!("stop.t_end={t_end}"),
+                &format!("solids_method={method}"),
+                &format!("schemes.pressure_split={split}"),
+            ],
+        );
+        println!("{n} per D, {method}, {split}:");
+        let mut sim = Simulation::new(&s).expect("setup");
         let summary = sim.run(&mut NoMonitor);
         let secs = t0.elapsed().as_secs_f64();
         assert_eq!(summary.status, Status::Succeeded, "{}", summary.message);
@@ -78,7 +97,10 @@ fn measure_2d2() {
             );
             let mut csv = String::from("t,cd,cl,delta_p\n");
             for k in 0..h.len() {
-                csv.push_str(&format!("{},{},{},{}\n", h.t[k], h.cd[k], h.cl[k], h.delta_p[k]));
+                csv.push_str(&format!(
+                    "{},{},{},{}\n",
+                    h.t[k], h.cd[k], h.cl[k], h.delta_p[k]
+                ));
             }
             std::fs::write(&path, csv).expect("write the history");
             println!("history: {path}");

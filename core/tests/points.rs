@@ -36,7 +36,10 @@ fn points_have_one_row_per_record_and_match_the_final_fields() {
         for (c, name) in ["p", "u", "v"].iter().enumerate() {
             let want = sampler.sample(name, at[0], at[1]);
             let got = last[3 * k + c].expect("finite");
-            assert!((got - want).abs() <= 1e-15 * want.abs().max(1.0), "{name}: {got} vs {want}");
+            assert!(
+                (got - want).abs() <= 1e-15 * want.abs().max(1.0),
+                "{name}: {got} vs {want}"
+            );
         }
     }
     // under the lid the flow follows the lid
@@ -111,7 +114,12 @@ fn bad_points_are_refused_with_their_pointers() {
     }
     assert_eq!(errs.len(), 4, "{errs:?}");
     // an unknown key is refused by name
-    let errs = Scene::from_json(r#"{"output": {"points": [{"name": "a", "at": [0.5, 0.5], "x": 1}]}}"#)
-        .expect_err("refused");
-    assert!(errs.iter().any(|e| e.pointer.starts_with("/output/points/0")), "{errs:?}");
+    let errs =
+        Scene::from_json(r#"{"output": {"points": [{"name": "a", "at": [0.5, 0.5], "x": 1}]}}"#)
+            .expect_err("refused");
+    assert!(
+        errs.iter()
+            .any(|e| e.pointer.starts_with("/output/points/0")),
+        "{errs:?}"
+    );
 }

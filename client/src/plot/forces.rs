@@ -96,7 +96,10 @@ where
         .label_style(("sans-serif", 12))
         .draw()?;
     chart
-        .draw_series(LineSeries::new(f.drag.iter().copied(), BLUE.stroke_width(2)))?
+        .draw_series(LineSeries::new(
+            f.drag.iter().copied(),
+            BLUE.stroke_width(2),
+        ))?
         .label(f.names[0])
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
     chart

@@ -146,9 +146,10 @@ mod tests {
             radius: 0.05,
         }));
         assert_eq!(c.len(), CIRCLE_SEGMENTS);
-        assert!(c
-            .iter()
-            .all(|(x, y)| ((x - 0.2).hypot(y - 0.2) - 0.05).abs() < 1e-15));
+        assert!(
+            c.iter()
+                .all(|(x, y)| ((x - 0.2).hypot(y - 0.2) - 0.05).abs() < 1e-15)
+        );
         // the polygon's area equals the circle's to the chord error, 1 - sin(2a)/(2a) ~ 2e-4
         let area = |pts: &[(f64, f64)]| {
             0.5 * (0..pts.len())
@@ -159,7 +160,11 @@ mod tests {
                 .sum::<f64>()
         };
         let disc = std::f64::consts::PI * 0.05 * 0.05;
-        assert!((area(&c) / disc - 1.0).abs() < 2.1e-4, "{}", area(&c) / disc);
+        assert!(
+            (area(&c) / disc - 1.0).abs() < 2.1e-4,
+            "{}",
+            area(&c) / disc
+        );
         let tri = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
         let p = outline(&Shape::Polygon(Polygon {
             vertices: tri.clone(),

@@ -103,7 +103,8 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
         return None;
     }
     let (t_first, t_last) = (h.t[0], h.t[n - 1]);
-    let start = h.t.partition_point(|&t| t < t_first + 0.5 * (t_last - t_first));
+    let start =
+        h.t.partition_point(|&t| t < t_first + 0.5 * (t_last - t_first));
     let window = start..n;
     let finite = |v: &[f64]| v[window.clone()].iter().all(|x| x.is_finite());
     if !(finite(&h.t) && finite(&h.cd) && finite(&h.cl) && finite(&h.delta_p)) {
@@ -137,7 +138,7 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
     }
     let periods = crossings.len().checked_sub(1).filter(|&p| p >= 1)?;
     let (t0, _) = crossings[0];
-    let (tp, kp) = crossings[periods];
+    let (tp, _) = crossings[periods];
     let frequency = periods as f64 / (tp - t0);
     // per-period extremes and the delta_p half a period after each lift maximum
     let period = 1.0 / frequency;
@@ -314,6 +315,9 @@ mod tests {
         let t: Vec<f64> = [0.0, 0.1, 0.25, 0.3].to_vec();
         let y: Vec<f64> = t.iter().map(|&s| 2.0 - (s - 0.17f64).powi(2)).collect();
         let (v, at) = extreme(&t, &y, 0..4, 1.0);
-        assert!((v - 2.0).abs() < 1e-12 && (at - 0.17).abs() < 1e-12, "{v} {at}");
+        assert!(
+            (v - 2.0).abs() < 1e-12 && (at - 0.17).abs() < 1e-12,
+            "{v} {at}"
+        );
     }
 }

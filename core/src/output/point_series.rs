@@ -42,14 +42,7 @@ impl PointSeries {
 
     /// Append the row of `step` at time `t` sampled from the grid fields (`u`, `v` on the
     /// faces, `p` at the cell centres) of `scene` on `grid`.
-    pub fn record(
-        &mut self,
-        scene: &Scene,
-        grid: &MacGrid,
-        step: u64,
-        t: f64,
-        uvp: [&[f64]; 3],
-    ) {
+    pub fn record(&mut self, scene: &Scene, grid: &MacGrid, step: u64, t: f64, uvp: [&[f64]; 3]) {
         let [u, v, p] = uvp;
         let fs = FieldSet {
             u: cell_field(grid, u, v, p, FieldKind::U),

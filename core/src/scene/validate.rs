@@ -249,7 +249,9 @@ impl Scene {
             let base = format!("/output/points/{i}");
             let word = !p.name.is_empty()
                 && p.name.len() <= 64
-                && p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+                && p.name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_');
             if !word {
                 e.push(err(
                     format!("{base}/name"),

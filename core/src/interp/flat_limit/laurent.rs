@@ -7,9 +7,9 @@
 //! Kernel-agnostic: the caller supplies the blocks `A_k` of `A(eps) = sum_k eps^k A_k`.
 //! Depends on faer's dense SVD only.
 
+use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{ComputeSvdVectors, svd as faer_svd, svd_scratch};
-use faer::diag::Diag;
 use faer::{Mat, MatRef, Par};
 
 use super::{FlatLimitError, FlatLimitParams};
@@ -32,6 +32,9 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
     t
 }
 
+/// The singular vectors `(U, V)` of [`svd`], column-major `dim x dim`.
+type Vectors = (Mat<f64>, Mat<f64>);
+
 /// The SVD of the column-major `dim x dim` matrix `t` by faer's dense routine, on the calling
 /// thread (`Par::Seq`: these matrices are at most a few hundred wide, and the solver calls
 /// this from rayon workers, where nested parallelism only adds hand-offs): the singular values
@@ -39,7 +42,7 @@ fn toeplitz(a: &[Vec<f64>], n: usize, l: usize) -> Vec<f64> {
 ///
 /// # Errors
 /// `None` for non-finite entries or when the SVD does not converge.
-fn svd(t: &[f64], dim: usize, vectors: bool) -> Option<(Vec<f64>, Option<(Mat<f64>, Mat<f64>)>)> {
+fn svd(t: &[f64], dim: usize, vectors: bool) -> Option<(Vec<f64>, Option<Vectors>)> {
     if t.iter().any(|v| !v.is_finite()) {
         return None;
     }
@@ -112,8 +115,8 @@ fn min_norm_solve(
         .take_while(|&k| s[k] > rcond * s0 && s[k].is_finite())
         .count();
     let mut y = vec![0.0; dim];
-    for k in 0..r {
-        let c = u.col(k).iter().zip(b).map(|(ui, bi)| ui * bi).sum::<f64>() / s[k];
+    for (k, sk) in s.iter().enumerate().take(r) {
+        let c = u.col(k).iter().zip(b).map(|(ui, bi)| ui * bi).sum::<f64>() / sk;
         for (yi, vi) in y.iter_mut().zip(v.col(k).iter()) {
             *yi += c * vi;
         }
