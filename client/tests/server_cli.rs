@@ -80,10 +80,12 @@ fn submit_wait_equals_local_run_and_job_commands_work() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let remote = tmp.path().join("remote");
     let local = tmp.path().join("local");
+    // with a point probe: points.csv must come back from the server as the local run writes it
+    let points = r#"output.points=[{"name": "centre", "at": [0.5, 0.5]}]"#;
     let o = bin()
         .arg("submit")
         .arg("cases/cavity-re100.json")
-        .args(sets(&[]))
+        .args(sets(&[points]))
         .args(["--wait", "--server", &srv.url, "--out"])
         .arg(&remote)
         .output()
@@ -105,18 +107,19 @@ fn submit_wait_equals_local_run_and_job_commands_work() {
     let o = bin()
         .arg("run")
         .arg("cases/cavity-re100.json")
-        .args(sets(&[]))
+        .args(sets(&[points]))
         .args(["--threads", &THREADS.to_string(), "--quiet", "--out"])
         .arg(&local)
         .output()
         .expect("spawn");
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 
-    for f in mlemp_core::output::RUN_FILES {
+    for f in mlemp_core::output::ALL_RUN_FILES {
         assert!(remote.join(f).is_file(), "{f} downloaded");
     }
     for f in [
         "scene.json",
+        "points.csv",
         "fields.json",
         "fields.vtk",
         "u.npy",
@@ -131,7 +134,9 @@ fn submit_wait_equals_local_run_and_job_commands_work() {
         read_json(&remote.join("result.json")),
         read_json(&local.join("result.json")),
     );
-    for k in ["status", "steps", "t", "metrics", "probes", "last"] {
+    for k in [
+        "status", "steps", "t", "metrics", "probes", "points", "last",
+    ] {
         if k == "last" {
             // timings differ; the physics does not
             for q in ["step", "t", "kinetic_energy", "steady_residual", "cfl"] {
