@@ -99,7 +99,7 @@ fn rbf_mq_with_an_outflow_is_refused_with_the_table_pointer() {
 #[test]
 fn every_rule_of_the_tables_has_a_scene_that_triggers_it() {
     let rules: Vec<&compat::Rule> = compat::RULES.iter().chain(magnitude::RULES).collect();
-    assert_eq!(rules.len(), 20 + 14);
+    assert_eq!(rules.len(), 22 + 14);
     for r in rules {
         let errs: Vec<SceneError> = Scene::from_json(r.example).unwrap_err();
         assert!(

@@ -117,3 +117,91 @@ fn cavity_re1000_meets_ghia() {
     // pinned at the README's measurement (not re-run in the session that pinned it)
     cavity("cavity-re1000", (0.020, 0.0030), (0.025, 0.0129));
 }
+
+#[test]
+fn half_poiseuille_under_a_slip_wall_matches_the_series() {
+    // The lower half (height 0.5, the case's dy = 1/20) of the Poiseuille case, with a
+    // free-slip top on the centreline: the same start-up series as the full channel (the
+    // metric uses the channel of height 2 x 0.5 = 1 when the top is `slip`), u_max at the slip
+    // wall. nu t / (2h)^2 = 0.05, 0.2 and 1.5.
+    // The measured errors are the full channel's (same bars as its test): the slip ghost
+    // (= inner) is the full channel's mirror image across its centreline.
+    let key = "poiseuille_max_err_over_umax";
+    let floor = (1.0f64 / 20.0).powi(2);
+    for (t, bar, measured) in [
+        (0.5, 0.01, 3.26e-3),
+        (2.0, 0.01, 2.84e-3),
+        (15.0, floor + 0.001, 1.83e-3),
+    ] {
+        let t_end = format!("stop.t_end={t}");
+        let mut o: Vec<&str> = SHORT_CHANNEL.to_vec();
+        o.extend([
+            t_end.as_str(),
+            "domain.height=0.5",
+            "grid.ny=10",
+            "boundaries.top={\"type\":\"slip\"}",
+        ]);
+        let half = case("poiseuille-re12_5", &o);
+        check(
+            &format!("half poiseuille t = {t}"),
+            &half,
+            &[(key, bar, measured)],
+        );
+        if t == 0.5 {
+            // and the same number as the full channel to round-off
+            let (e_half, e_full) = (run(&half)[key], run(&channel("poiseuille-re12_5", t))[key]);
+            println!("half {e_half:e} full {e_full:e}");
+            assert!(
+                (e_half - e_full).abs() <= 1e-9 * e_full,
+                "{e_half} vs {e_full}"
+            );
+        }
+    }
+}
+
+/// Max |u_p - u0| and |v_p - v0| over the particles after running the short Poiseuille channel
+/// with no force, the uniform initial velocity `(u0, v0)` and the given overrides.
+fn uniform_drift(u0: f64, v0: f64, overrides: &[&str]) -> (f64, usize) {
+    let init = format!("initial.velocity=[{u0},{v0}]");
+    let mut o: Vec<&str> = SHORT_CHANNEL.to_vec();
+    o.extend(["stop.t_end=2", "body_force=[0,0]", "output.reference=null"]);
+    o.push(&init);
+    o.extend(overrides);
+    let scene = case("poiseuille-re12_5", &o);
+    let mut sim = mlemp_core::Simulation::new(&scene).expect("setup");
+    let mut rec = support::Records::default();
+    let s = sim.run(&mut rec);
+    assert_eq!(s.status, mlemp_core::Status::Succeeded, "{}", s.message);
+    let p = sim.particles();
+    let err =
+        p.u.iter()
+            .zip(&p.v)
+            .map(|(u, v)| (u - u0).abs().max((v - v0).abs()))
+            .fold(0.0f64, f64::max);
+    (err, rec.records.len())
+}
+
+#[test]
+fn uniform_flow_between_two_slip_walls_stays_uniform() {
+    // along x between slip bottom and top (periodic in x), and along y between slip left and
+    // right (periodic in y): no shear anywhere, so the flow stays uniform to round-off
+    let slip = "{\"type\":\"slip\"}";
+    let periodic = "{\"type\":\"periodic\"}";
+    let (bottom, top) = (
+        format!("boundaries.bottom={slip}"),
+        format!("boundaries.top={slip}"),
+    );
+    let (e, steps) = uniform_drift(1.0, 0.0, &[&bottom, &top]);
+    println!("uniform u between slip walls: max drift {e:e} over {steps} records");
+    assert!(e < 1e-12, "{e}");
+    let sides = [
+        format!("boundaries.left={slip}"),
+        format!("boundaries.right={slip}"),
+        format!("boundaries.bottom={periodic}"),
+        format!("boundaries.top={periodic}"),
+    ];
+    let sides: Vec<&str> = sides.iter().map(String::as_str).collect();
+    let (e, steps) = uniform_drift(0.0, 1.0, &sides);
+    println!("uniform v between slip walls: max drift {e:e} over {steps} records");
+    assert!(e < 1e-12, "{e}");
+}

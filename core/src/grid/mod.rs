@@ -45,6 +45,9 @@ pub enum SideKind {
     /// the tangential velocity is zero along the whole side. The normal velocity of each face is
     /// in [`MacGrid::u_fixed`] / [`MacGrid::v_fixed`].
     Inflow,
+    /// Free-slip wall at rest: zero normal velocity (fixed faces), zero normal gradient of the
+    /// tangential velocity (ghost = inner, [`Tangential::Free`]).
+    Slip,
     /// Outflow: zero normal gradient of both velocity components, p = 0 on the side.
     Outflow,
     /// Periodic (the opposite side is periodic too).
@@ -56,7 +59,7 @@ pub enum SideKind {
 pub enum Tangential {
     /// No-slip at the given wall speed (L/T): ghost = 2 U_wall - inner.
     NoSlip(f64),
-    /// Zero normal gradient (outflow): ghost = inner.
+    /// Zero normal gradient (outflow, free-slip wall): ghost = inner.
     Free,
 }
 
@@ -191,9 +194,11 @@ pub struct Unsupported {
 }
 
 /// The rows of the compatibility table the grid itself depends on.
-const GRID_RULES: [&str; 3] = [
+const GRID_RULES: [&str; 5] = [
     "mps_closed_box",
     "rbf_mq_p2g_closed_box",
+    "mps_slip",
+    "rbf_mq_p2g_slip",
     "cut_cells_schemes",
 ];
 
@@ -202,7 +207,7 @@ impl MacGrid {
     ///
     /// # Errors
     /// [`Unsupported`] when the scene breaks the compatibility rules `mps_closed_box`,
-    /// `rbf_mq_p2g_closed_box` or `cut_cells_schemes` (same pointer and message as
+    /// `rbf_mq_p2g_closed_box`, `mps_slip`, `rbf_mq_p2g_slip` or `cut_cells_schemes` (same pointer and message as
     /// [`Scene::validate`]).
     pub fn from_scene(scene: &Scene) -> Result<MacGrid, Unsupported> {
         if let Some(rule) = crate::scene::compat::RULES
@@ -223,6 +228,7 @@ impl MacGrid {
                 Boundary::Periodic => SideKind::Periodic,
                 Boundary::Inflow { .. } => SideKind::Inflow,
                 Boundary::Outflow => SideKind::Outflow,
+                Boundary::Slip => SideKind::Slip,
             }
         };
         let (left, right, bottom, top) = (
@@ -475,7 +481,7 @@ impl MacGrid {
         match self.side_kind(side) {
             SideKind::Wall { tangential } => Tangential::NoSlip(tangential),
             SideKind::Inflow | SideKind::Periodic => Tangential::NoSlip(0.0),
-            SideKind::Outflow => Tangential::Free,
+            SideKind::Outflow | SideKind::Slip => Tangential::Free,
         }
     }
 

@@ -27,6 +27,9 @@ fn padded_stencils_reproduce_the_boundary_aware_ones_bit_for_bit() {
     s.grid.ny = 6;
     s.boundaries.right = Boundary::Outflow;
     s.boundaries.top = Boundary::Outflow;
+    scenes.push(s.clone());
+    s.boundaries.bottom = Boundary::Slip;
+    s.boundaries.left = Boundary::Slip;
     scenes.push(s);
     let mut r = SplitMix64(3);
     for sc in &scenes {
@@ -124,4 +127,47 @@ fn mirror_ghost_gives_wall_velocity_at_the_wall() {
     assert!((at_lid - 1.0).abs() < 1e-14);
     let at_bottom = g.sample_u(&u, 0.5, 0.0, Ghost::Mirror);
     assert!(at_bottom.abs() < 1e-14);
+}
+
+#[test]
+fn slip_sides_fix_the_normal_face_and_copy_the_tangential_ghost() {
+    let mut s = Scene::default();
+    s.grid.nx = 6;
+    s.grid.ny = 5;
+    s.boundaries.bottom = Boundary::Slip;
+    s.boundaries.right = Boundary::Slip;
+    let g = MacGrid::from_scene(&s).unwrap();
+    assert_eq!(g.bottom, SideKind::Slip);
+    assert_eq!(g.tangential(Side::Bottom), Tangential::Free);
+    assert_eq!(g.tangential(Side::Top), Tangential::NoSlip(0.0));
+    // normal faces on the slip sides: fixed at zero
+    for i in 0..g.nx {
+        assert_eq!(g.v_kind[i], FaceKind::Fixed);
+        assert_eq!(g.v_fixed[i], 0.0);
+    }
+    for j in 0..g.ny {
+        assert_eq!(g.u_kind[j * g.nux + g.nx], FaceKind::Fixed);
+    }
+    // tangential neighbours beyond the slip sides: zero gradient (no shear); no-slip mirror
+    // beyond the walls
+    let zero_gradient = Nb::Ghost { sign: 1.0, c: 0.0 };
+    let mirror = Nb::Ghost { sign: -1.0, c: 0.0 };
+    let u_bottom = g.u_neighbours(2);
+    assert_eq!(u_bottom[2], zero_gradient);
+    let u_top = g.u_neighbours((g.ny - 1) * g.nux + 2);
+    assert_eq!(u_top[3], mirror);
+    let v_right = g.v_neighbours(2 * g.nx + g.nx - 1);
+    assert_eq!(v_right[1], zero_gradient);
+    let v_left = g.v_neighbours(2 * g.nx);
+    assert_eq!(v_left[0], mirror);
+    // sampling the tangential velocity beyond the slip side gives the inner value, for
+    // velocities (Mirror) and increments (Odd) alike
+    let u: Vec<f64> = (0..g.n_u()).map(|k| 1.0 + k as f64).collect();
+    let v = vec![0.0; g.n_v()];
+    let mut pad = Padded::default();
+    for ghost in [Ghost::Mirror, Ghost::Odd] {
+        g.pad(&u, &v, ghost, &mut pad);
+        let st = g.u_pad_stencil(2.0 * g.dx, 0.0);
+        assert!((st.eval(&pad.u, g.u_pad_stride()) - u[2]).abs() < 1e-14);
+    }
 }

@@ -228,7 +228,8 @@ impl<'a> CentreSampler<'a> {
         CentreSampler { grid, f }
     }
 
-    /// Value of the boundary at a wall for field `name` (None = zero-gradient).
+    /// Value of the boundary at a wall for field `name` (None = zero-gradient); at a free-slip
+    /// wall only the normal velocity component has a value (0).
     fn wall_value(&self, name: &str, side: Side) -> Option<f64> {
         let kind = match side {
             Side::Left => self.grid.left,
@@ -236,8 +237,15 @@ impl<'a> CentreSampler<'a> {
             Side::Bottom => self.grid.bottom,
             Side::Top => self.grid.top,
         };
-        let SideKind::Wall { tangential } = kind else {
-            return None;
+        let tangential = match kind {
+            SideKind::Wall { tangential } => tangential,
+            // free slip: the normal component is zero, the tangential one (and the speed)
+            // has zero gradient
+            SideKind::Slip => {
+                let normal = ["u", "v"][side.normal_axis()];
+                return (name == normal).then_some(0.0);
+            }
+            _ => return None,
         };
         let tangential_axis = 1 - side.normal_axis();
         match name {
@@ -389,6 +397,28 @@ mod tests {
         assert!((sm.sample("u", 0.5, 0.5) - 0.5).abs() < 1e-14);
         // uniform interior u: vorticity zero away from the walls
         assert!(f.vorticity[3 * 8 + 3].abs() < 1e-12);
+    }
+
+    #[test]
+    fn sampler_at_a_slip_wall_keeps_the_tangential_value_and_zeroes_the_normal_one() {
+        let mut s = Scene::default();
+        s.grid.nx = 8;
+        s.grid.ny = 8;
+        s.boundaries.top = Boundary::Slip;
+        s.boundaries.right = Boundary::Slip;
+        let g = MacGrid::from_scene(&s).unwrap();
+        let u = vec![0.5; g.n_u()];
+        let v = vec![0.0; g.n_v()];
+        let p = vec![0.0; g.n_cells()];
+        let f = cell_centred(&g, &u, &v, &p);
+        let sm = CentreSampler::new(&g, &f);
+        // tangential u at the slip top: zero gradient; at the no-slip bottom: 0
+        assert!((sm.sample("u", 0.5, 1.0) - 0.5).abs() < 1e-14);
+        assert!(sm.sample("u", 0.5, 0.0).abs() < 1e-14);
+        // normal u at the slip right side: 0
+        assert!(sm.sample("u", 1.0, 0.5).abs() < 1e-14);
+        // no shear at the slip top
+        assert!(f.vorticity[7 * 8 + 3].abs() < 1e-12);
     }
 
     /// The corner vorticity by bilinear sampling at every corner (the former implementation,

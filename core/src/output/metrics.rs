@@ -21,7 +21,7 @@
 //! depend on the step or the run controller.
 
 use crate::geometry::shape::Union;
-use crate::grid::{MacGrid, inflow_speed};
+use crate::grid::{MacGrid, SideKind, inflow_speed};
 use crate::output::fields::{CentreSampler, FieldSet, Fields};
 use crate::output::forces::{coefficient, staircase_forces};
 use crate::output::periodic::{ForceHistory, periodic_metrics};
@@ -259,6 +259,13 @@ pub fn reference_metrics(
                         )
                     }
                     _ => {
+                        // a free-slip top makes the domain the lower half of a channel of
+                        // height 2 h (the slip wall is its centreline)
+                        let h = if grid.top == SideKind::Slip {
+                            2.0 * h
+                        } else {
+                            h
+                        };
                         let f = scene.body_force[0];
                         let umax = f * h * h / (8.0 * nu);
                         (

@@ -102,6 +102,10 @@ pub enum Boundary {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         to: Option<f64>,
     },
+    /// Free-slip wall at rest: zero normal velocity and zero shear (the tangential velocity
+    /// has zero normal gradient at the side), for channels that stand in for an unbounded
+    /// domain.
+    Slip,
     /// Outflow: zero normal gradient of velocity, p = 0.
     Outflow,
     /// Periodic; the opposite side must be periodic too.

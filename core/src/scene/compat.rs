@@ -47,6 +47,12 @@ fn periodic_alone(s: &Scene, side: Side, opposite: Side) -> bool {
         && !matches!(s.boundaries.get(opposite), Boundary::Periodic)
 }
 
+fn has_slip(s: &Scene) -> bool {
+    Side::ALL
+        .iter()
+        .any(|&o| matches!(s.boundaries.get(o), Boundary::Slip))
+}
+
 fn inflow_alone(s: &Scene, side: Side) -> bool {
     matches!(s.boundaries.get(side), Boundary::Inflow { .. })
         && !Side::ALL
@@ -153,6 +159,24 @@ pub const RULES: &[Rule] = &[
         },
         example: r#"{"schemes": {"p2g": "rbf_mq", "transfer": "flip"},
   "boundaries": {"left": {"type": "inflow", "velocity": 1.0}, "right": {"type": "outflow"}}}"#,
+    },
+    Rule {
+        id: "mps_slip",
+        pointer: "/schemes/viscous",
+        message: "`mps` builds no-slip ghost particles only: free-slip walls (`slip`) need \
+                  `grid_implicit` or `grid`",
+        broken: |s| s.schemes.viscous == ViscousScheme::Mps && has_slip(s),
+        example: r#"{"schemes": {"viscous": "mps", "transfer": "flip", "pressure_split": "end"},
+  "boundaries": {"top": {"type": "slip"}}}"#,
+    },
+    Rule {
+        id: "rbf_mq_p2g_slip",
+        pointer: "/schemes/p2g",
+        message: "P2G `rbf_mq` mirrors no-slip walls only: free-slip walls (`slip`) need \
+                  `kernel`",
+        broken: |s| s.schemes.p2g == P2gScheme::RbfMq && has_slip(s),
+        example: r#"{"schemes": {"p2g": "rbf_mq", "transfer": "flip"},
+  "boundaries": {"top": {"type": "slip"}}}"#,
     },
     Rule {
         id: "apic_kernel_bilinear",

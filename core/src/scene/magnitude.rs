@@ -107,7 +107,7 @@ fn side_speed(s: &Scene, side: Side) -> f64 {
     match s.boundaries.get(side) {
         Boundary::Wall { velocity } => speed(*velocity),
         Boundary::Inflow { velocity, .. } => velocity.abs(),
-        Boundary::Outflow | Boundary::Periodic => 0.0,
+        Boundary::Outflow | Boundary::Periodic | Boundary::Slip => 0.0,
     }
 }
 

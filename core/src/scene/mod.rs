@@ -171,7 +171,8 @@ impl Scene {
 
     /// The velocity scale U of the scene, L/T: the largest of the initial speed bound, the
     /// wall speeds, 1.5 x the inflow mean speeds, and for a body force `f` the smaller of the
-    /// viscous-balance speed `|f| h^2 / (8 nu)` (h the smaller domain side) and the free-fall
+    /// viscous-balance speed `|f| h^2 / (8 nu)` (h the smaller domain side, doubled when one of
+    /// its two sides is a free-slip wall, unbounded when both are) and the free-fall
     /// bound `10 sqrt(|f| L)` (L the larger side); 1 when all of these are zero.
     pub fn velocity_scale(&self) -> f64 {
         let mut u: f64 = self
@@ -187,7 +188,21 @@ impl Scene {
         let f = self.body_force[0].hypot(self.body_force[1]);
         if f > 0.0 {
             let l = self.domain.width.max(self.domain.height);
-            let h = self.domain.height.min(self.domain.width);
+            // a free-slip side mirrors the domain: one doubles the gap, two leave no wall shear
+            let gap = |len: f64, a: Side, b: Side| match [a, b]
+                .iter()
+                .filter(|&&s| matches!(self.boundaries.get(s), Boundary::Slip))
+                .count()
+            {
+                0 => len,
+                1 => 2.0 * len,
+                _ => f64::INFINITY,
+            };
+            let h = gap(self.domain.height, Side::Bottom, Side::Top).min(gap(
+                self.domain.width,
+                Side::Left,
+                Side::Right,
+            ));
             let nu = self.nu();
             let visc = if nu > 0.0 {
                 f * h * h / (8.0 * nu)

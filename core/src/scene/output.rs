@@ -43,7 +43,8 @@ pub enum Reference {
     },
     /// Plane Couette start-up series (lid = top wall speed, gap = domain height).
     Couette,
-    /// Plane Poiseuille start-up series (body force in x, walls at y = 0 and y = height).
+    /// Plane Poiseuille start-up series (body force in x, walls at y = 0 and y = height; with a
+    /// free-slip top, the lower half of the channel of height 2 height).
     Poiseuille,
     /// Open Couette channel (linear inflow profile, moving top wall, outflow): the steady
     /// profile `U y / H` over the middle third and the first and last tenth of the channel.

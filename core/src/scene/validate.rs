@@ -348,7 +348,7 @@ impl Scene {
                         ));
                     }
                 }
-                Boundary::Outflow | Boundary::Periodic => {}
+                Boundary::Outflow | Boundary::Periodic | Boundary::Slip => {}
             }
         }
     }
