@@ -331,16 +331,8 @@ pub fn dfg_metrics(
 ) -> Vec<(String, f64)> {
     let r = reference::dfg::dfg_2d1();
     let mut m = Vec::new();
-    let mut put = |name: &str, x: f64, q: reference::dfg::Quantity| {
-        if !x.is_finite() {
-            return;
-        }
-        m.push((format!("{name}{suffix}"), x));
-        if let Some(v) = q.reference() {
-            m.push((format!("{name}_ref{suffix}"), v));
-            m.push((format!("{name}_rel_err{suffix}"), (x - v) / v));
-        }
-    };
+    let mut put =
+        |name: &str, x: f64, q: reference::dfg::Quantity| m.extend(against(name, suffix, x, q));
     if let Some(fr) = scene.output.forces {
         let (fx, fy) = fs_forces(scene, grid, fs)
             .iter()
@@ -352,6 +344,20 @@ pub fn dfg_metrics(
     put("delta_p", dfg_delta_p(scene, grid, fs), r.delta_p);
     if let Some(la) = recirculation_length(grid, fs) {
         put("recirculation_length", la, r.recirculation_length);
+    }
+    m
+}
+
+/// `name{suffix}` = `x` with `name_ref{suffix}` (the reference value of `q`) and
+/// `name_rel_err{suffix}` = (x - ref) / ref; nothing for a non-finite `x`.
+fn against(name: &str, suffix: &str, x: f64, q: reference::dfg::Quantity) -> Vec<(String, f64)> {
+    if !x.is_finite() {
+        return Vec::new();
+    }
+    let mut m = vec![(format!("{name}{suffix}"), x)];
+    if let Some(v) = q.reference() {
+        m.push((format!("{name}_ref{suffix}"), v));
+        m.push((format!("{name}_rel_err{suffix}"), (x - v) / v));
     }
     m
 }
@@ -408,13 +414,8 @@ pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String,
         return m;
     };
     let r = reference::dfg::dfg_2d2();
-    let mut put = |name: &str, x: f64, q: reference::dfg::Quantity| {
-        m.insert(name.to_string(), x);
-        if let Some(v) = q.reference() {
-            m.insert(format!("{name}_ref"), v);
-            m.insert(format!("{name}_rel_err"), (x - v) / v);
-        }
-    };
+    let mut put =
+        |name: &str, x: f64, q: reference::dfg::Quantity| m.extend(against(name, "", x, q));
     put("strouhal", pm.strouhal, r.strouhal);
     put("cd_max", pm.cd_max, r.cd_max);
     put("cd_min", pm.cd_min, r.cd_min);
