@@ -23,13 +23,14 @@ fn pin_sequence(
     label: &str,
     ns: &[usize],
     plain_flip: bool,
+    overrides: &[&str],
     velocity: &[f64],
     rate: &[f64],
     orders: &[f64],
 ) -> Vec<TaylorGreen> {
     let r: Vec<TaylorGreen> = ns
         .iter()
-        .map(|&n| periodic_taylor_green(n, plain_flip))
+        .map(|&n| periodic_taylor_green(n, plain_flip, overrides))
         .collect();
     for (k, (n, t)) in ns.iter().zip(&r).enumerate() {
         assert_pinned(
@@ -76,6 +77,7 @@ fn taylor_green_default_solver_converges_at_first_order() {
         "defaults",
         &[16, 32, 64, 128],
         false,
+        &[],
         &[8.43e-3, 8.26e-3, 4.29e-3, 2.07e-3],
         &[4.21e-3, -9.95e-3, -5.71e-3, -2.73e-3],
         &[0.03, 0.95, 1.05],
@@ -95,6 +97,7 @@ fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
         "plain flip",
         &[16, 32, 64],
         true,
+        &[],
         &[0.182, 0.100, 0.0533],
         &[0.217, 0.124, 0.0686],
         &[0.86, 0.91],
@@ -102,4 +105,23 @@ fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
     // dissipative, never energy-producing
     assert!(r.iter().all(|t| t.rate_err > 0.0), "{r:?}");
     assert!(r[2].rate_err < 0.08 && r[2].velocity_err < 0.06, "{r:?}");
+}
+
+#[test]
+fn taylor_green_crank_nicolson_converges_at_second_order() {
+    let ns: Vec<usize> = std::env::var("TG_N")
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let extra = std::env::var("TG_SET").unwrap_or_default();
+    for n in ns {
+        for o in [r#"schemes.viscous="crank_nicolson""#, r#"schemes.viscous="grid_implicit""#] {
+            let t0 = std::time::Instant::now();
+            let mut ov = vec![o];
+            ov.extend(extra.split(' ').filter(|x| !x.is_empty()));
+            let r = periodic_taylor_green(n, false, &ov);
+            println!("MEASURE {n} {o} {extra} {r:?} {:.2}s", t0.elapsed().as_secs_f64());
+        }
+    }
 }

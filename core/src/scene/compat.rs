@@ -299,12 +299,16 @@ pub const RULES: &[Rule] = &[
     Rule {
         id: "cut_cells_schemes",
         pointer: "/solids_method",
-        message: "`cut` (docs/design/cut-cells.md) is built for the implicit viscous step \
-                  (`grid_implicit`: the explicit step would need dt <= theta h^2 / (2 nu) on \
-                  a face cut at theta h), the `kernel` P2G and the `bilinear` G2P",
+        message: "`cut` (docs/design/cut-cells.md) is built for the implicit viscous steps \
+                  (`grid_implicit`, `crank_nicolson`: the explicit step would need \
+                  dt <= theta h^2 / (2 nu) on a face cut at theta h), the `kernel` P2G and \
+                  the `bilinear` G2P",
         broken: |s| {
             s.solids_method == SolidsMethod::Cut
-                && (s.schemes.viscous != ViscousScheme::GridImplicit
+                && (!matches!(
+                    s.schemes.viscous,
+                    ViscousScheme::GridImplicit | ViscousScheme::CrankNicolson
+                )
                     || s.schemes.p2g != P2gScheme::Kernel
                     || s.schemes.g2p != G2pScheme::Bilinear)
         },

@@ -132,7 +132,7 @@ pub fn first_dt(s: &Scene) -> f64 {
     let nu = s.nu();
     let dt = s.time.cfl * h / s.velocity_scale();
     let explicit = match s.schemes.viscous {
-        ViscousScheme::GridImplicit => f64::INFINITY,
+        ViscousScheme::GridImplicit | ViscousScheme::CrankNicolson => f64::INFINITY,
         _ if nu <= 0.0 => f64::INFINITY,
         ViscousScheme::Grid => 0.5 / (2.0 * nu * (1.0 / (dx * dx) + 1.0 / (dy * dy))),
         ViscousScheme::Mps => {

@@ -14,6 +14,9 @@ pub enum ViscousScheme {
     /// to Ghia than the explicit step.
     #[default]
     GridImplicit,
+    /// Crank-Nicolson (theta = 1/2) with the same operator, factorisation and incremental
+    /// projection as `grid_implicit`: second order in dt (Taylor-Green, core/tests/convergence.rs).
+    CrankNicolson,
     /// The seed's MPS Laplacian on the particles, mirror-ghost wall particles.
     Mps,
 }

@@ -115,9 +115,9 @@ pub struct TaylorGreen {
 /// The shipped case `cases/taylor-green-re100.json` on n^2: periodic unit box,
 /// u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01 (Re = U L / nu = 100),
 /// to t = 1, with the case's schemes (`plain_flip = false`) or the plain FLIP 0.95 transfer
-/// with the `end` split.
-pub fn periodic_taylor_green(n: usize, plain_flip: bool) -> TaylorGreen {
-    let mut s = case("taylor-green-re100", &[]);
+/// with the `end` split, and the `overrides` (`path=value`).
+pub fn periodic_taylor_green(n: usize, plain_flip: bool, overrides: &[&str]) -> TaylorGreen {
+    let mut s = case("taylor-green-re100", overrides);
     let nu = s.nu();
     assert_eq!((nu, s.stop.t_end), (0.01, 1.0));
     assert!(s.boundaries.periodic_x() && s.boundaries.periodic_y());

@@ -1,12 +1,14 @@
-//! The implicit (backward-Euler) viscous step in `solids_method: cut`:
-//! `(I - dt nu lap_cut) u* = u + dt f` with the Shortley-Weller no-slip rows of the curved wall
+//! The implicit viscous steps (the theta method of [`super::grid_implicit`]) in
+//! `solids_method: cut`:
+//! `(I - theta dt nu lap_cut) u* = u + dt f + (1 - theta) dt nu lap_cut u_n` with the
+//! Shortley-Weller no-slip rows of the curved wall
 //! ([`crate::grid::cut_stencil`]). The matrix is not symmetric: faer sparse LU, symbolic
 //! analysis once, one numeric factor per distinct dt on the same ladder as `grid_implicit`
 //! (the cache keeps a few). The unknowns are the active faces whose centre lies in the fluid;
 //! the other active faces (centre in a solid, fluid fraction > 0) get the wall velocity 0
 //! before the projection corrects them.
 
-use super::grid_implicit::ladder;
+use super::grid_implicit::{Theta, ladder};
 use super::lu::{LuFactor, LuSymbolic};
 use crate::grid::MacGrid;
 use crate::grid::cut_stencil::{Component, CutRow};
@@ -72,19 +74,36 @@ impl Rows {
         Ok(self.cache.len() - 1)
     }
 
+    /// Solve `(I - theta dt nu lap) out = input + dt f + (1 - theta) dt nu lap base`.
     fn solve(
         &mut self,
         input: &[f64],
+        base: &[f64],
         out: &mut [f64],
+        theta: Theta,
         dt_nu: f64,
         dt_f: f64,
     ) -> Result<(), String> {
-        let k = self.factor(dt_nu)?;
+        let th = theta.value();
+        let implicit = th * dt_nu;
+        let explicit = (1.0 - th) * dt_nu;
+        let k = self.factor(implicit)?;
         for (r, row) in self.rows.iter().enumerate() {
             self.rhs[r] = if row.pinned {
                 0.0
             } else {
-                input[row.face] + dt_f + dt_nu * row.rhs
+                let mut b = input[row.face] + dt_f + implicit * row.rhs;
+                if theta != Theta::BackwardEuler {
+                    // a pinned neighbour is the wall value 0, as in the implicit share
+                    let nb: f64 = row
+                        .cols
+                        .iter()
+                        .filter(|&&(f, _)| !self.rows[self.index[f]].pinned)
+                        .map(|&(f, a)| a * base[f])
+                        .sum();
+                    b += explicit * (nb + row.rhs - row.diag * base[row.face]);
+                }
+                b
             };
         }
         self.cache[k].1.solve_in_place(&mut self.rhs);
@@ -96,28 +115,30 @@ impl Rows {
     }
 }
 
-/// The `grid_implicit` scheme on a cut-cell grid.
+/// The `grid_implicit` and `crank_nicolson` schemes on a cut-cell grid.
 #[derive(Debug)]
 pub struct CutImplicit {
     u: Rows,
     v: Rows,
+    theta: Theta,
 }
 
 impl CutImplicit {
-    /// The operator of `grid`, None in `staircase` mode.
-    pub fn new(grid: &MacGrid) -> Option<CutImplicit> {
+    /// The operator of `grid` for `theta`, None in `staircase` mode.
+    pub fn new(grid: &MacGrid, theta: Theta) -> Option<CutImplicit> {
         let u = grid.cut_stencil(Component::U)?;
         let v = grid.cut_stencil(Component::V)?;
         Some(CutImplicit {
             u: Rows::new(u.rows, grid.n_u()),
             v: Rows::new(v.rows, grid.n_v()),
+            theta,
         })
     }
 }
 
 impl super::ViscousStep for CutImplicit {
     fn scheme(&self) -> crate::scene::ViscousScheme {
-        crate::scene::ViscousScheme::GridImplicit
+        self.theta.scheme()
     }
 
     fn stable_dt(&self, _grid: &MacGrid, _nu: f64) -> f64 {
@@ -137,10 +158,16 @@ impl super::ViscousStep for CutImplicit {
     }
 
     fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
-        let (dt, nu, f) = (io.dt, io.nu, io.force);
+        let (dt, nu, f, th) = (io.dt, io.nu, io.force, self.theta);
         let (ru, rv) = rayon::join(
-            || self.u.solve(io.u, io.out_u, dt * nu, dt * f[0]),
-            || self.v.solve(io.v, io.out_v, dt * nu, dt * f[1]),
+            || {
+                self.u
+                    .solve(io.u, io.base_u, io.out_u, th, dt * nu, dt * f[0])
+            },
+            || {
+                self.v
+                    .solve(io.v, io.base_v, io.out_v, th, dt * nu, dt * f[1])
+            },
         );
         ru.and(rv)
             .map_err(|e| format!("cut-cell viscous factorisation failed: {e}"))

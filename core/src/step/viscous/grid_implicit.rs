@@ -1,4 +1,9 @@
-//! Implicit (backward-Euler) viscous step on the MAC grid: `(I - dt nu lap_h) u* = u + dt f`.
+//! Implicit viscous steps on the MAC grid, the theta method
+//! `(I - theta dt nu lap_h) u* = u + dt f + (1 - theta) dt nu lap_h u_n`: backward Euler
+//! (`grid_implicit`, theta = 1, first order in dt, L-stable) and Crank-Nicolson
+//! (`crank_nicolson`, theta = 1/2, second order; the explicit half acts on `u_n`, the field at
+//! the start of the step without the old pressure impulse, so the incremental projection stays
+//! second order in velocity: Van Kan 1986, Brown, Cortez & Minion 2001).
 //!
 //! Same 5-point operator and wall treatment as [`super::grid`] (tangential mirror ghost
 //! `2 U_wall - u`, wall-normal faces fixed at zero, periodic wrap), but unconditionally stable,
@@ -28,6 +33,34 @@ struct Component {
     symbolic: Option<Symbolic>,
     cache: Vec<(f64, Factor)>,
     rhs: Vec<f64>,
+}
+
+/// The theta of the theta method: the implicit share of the viscous operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Theta {
+    /// theta = 1: first order, L-stable (damps every mode).
+    BackwardEuler,
+    /// theta = 1/2: second order, A-stable (the stiffest modes are not damped: amplification
+    /// `(1 - x/2) / (1 + x/2)` tends to -1 as `x = dt nu lambda` grows).
+    CrankNicolson,
+}
+
+impl Theta {
+    /// The implicit share theta.
+    pub fn value(self) -> f64 {
+        match self {
+            Theta::BackwardEuler => 1.0,
+            Theta::CrankNicolson => 0.5,
+        }
+    }
+
+    /// The scene name of the scheme.
+    pub fn scheme(self) -> crate::scene::ViscousScheme {
+        match self {
+            Theta::BackwardEuler => crate::scene::ViscousScheme::GridImplicit,
+            Theta::CrankNicolson => crate::scene::ViscousScheme::CrankNicolson,
+        }
+    }
 }
 
 /// Error of the implicit viscous solve.
@@ -118,16 +151,38 @@ impl Component {
         Ok(self.cache.len() - 1)
     }
 
+    /// `rhs += c lap_h x` over the unknowns (ghost and fixed-face terms included), `x` on the
+    /// faces.
+    fn add_laplacian(&mut self, x: &[f64], c: f64) {
+        for (r, &f) in self.faces.iter().enumerate() {
+            self.rhs[r] += c * (self.ghost_rhs[r] - self.diag_coef[r] * x[f]);
+        }
+        for &(r, k, a) in &self.couplings {
+            let (fr, fk) = (self.faces[r], self.faces[k]);
+            self.rhs[r] += c * a * x[fk];
+            self.rhs[k] += c * a * x[fr];
+        }
+    }
+
+    /// Solve `(I - theta dt nu lap) out = input + dt f + (1 - theta) dt nu lap base` (`base`
+    /// only when theta < 1).
     fn solve(
         &mut self,
         input: &[f64],
+        base: &[f64],
         out: &mut [f64],
+        theta: Theta,
         dt_nu: f64,
         dt_f: f64,
     ) -> Result<(), ImplicitError> {
-        let k = self.factor(dt_nu)?;
+        let th = theta.value();
+        let implicit = th * dt_nu;
+        let k = self.factor(implicit)?;
         for (r, &f) in self.faces.iter().enumerate() {
-            self.rhs[r] = input[f] + dt_f + dt_nu * self.ghost_rhs[r];
+            self.rhs[r] = input[f] + dt_f + implicit * self.ghost_rhs[r];
+        }
+        if theta != Theta::BackwardEuler {
+            self.add_laplacian(base, (1.0 - th) * dt_nu);
         }
         self.cache[k].1.solve_in_place(&mut self.rhs);
         out.iter_mut().for_each(|o| *o = 0.0);
@@ -167,7 +222,7 @@ impl ImplicitViscous {
         ImplicitViscous { u, v }
     }
 
-    /// Solve `(I - dt nu lap) out = in + dt f` for both components.
+    /// Solve `(I - dt nu lap) out = in + dt f` for both components (backward Euler).
     ///
     /// # Errors
     /// [`ImplicitError`] if a factorisation fails (not expected: the matrix is SPD).
@@ -182,35 +237,70 @@ impl ImplicitViscous {
         force: [f64; 2],
         dt: f64,
     ) -> Result<(), ImplicitError> {
+        self.theta_step(
+            Theta::BackwardEuler,
+            super::GridInput {
+                u,
+                v,
+                base_u: u,
+                base_v: v,
+                out_u,
+                out_v,
+                nu,
+                force,
+                dt,
+            },
+        )
+    }
+
+    /// The theta step of both components.
+    ///
+    /// # Errors
+    /// [`ImplicitError`] if a factorisation fails (not expected: the matrix is SPD).
+    pub fn theta_step(
+        &mut self,
+        theta: Theta,
+        io: super::GridInput<'_>,
+    ) -> Result<(), ImplicitError> {
+        let (dt, nu, f) = (io.dt, io.nu, io.force);
         // the two components are independent systems: solve them side by side
         let (ru, rv) = rayon::join(
-            || self.u.solve(u, out_u, dt * nu, dt * force[0]),
-            || self.v.solve(v, out_v, dt * nu, dt * force[1]),
+            || {
+                self.u
+                    .solve(io.u, io.base_u, io.out_u, theta, dt * nu, dt * f[0])
+            },
+            || {
+                self.v
+                    .solve(io.v, io.base_v, io.out_v, theta, dt * nu, dt * f[1])
+            },
         );
         ru.and(rv)
     }
 }
 
-/// The `grid_implicit` scheme (the default): backward Euler, no viscous step limit, always
-/// with the incremental projection (the old pressure impulse in its right-hand side); the
-/// operator is built at setup, factorised per distinct dt (the [`ladder`] keeps them few).
+/// The `grid_implicit` (backward Euler, the default) and `crank_nicolson` schemes: no viscous
+/// step limit, always with the incremental projection (the old pressure impulse in the
+/// right-hand side); the operator is built at setup, factorised per distinct dt (the
+/// [`ladder`] keeps them few).
 #[derive(Debug)]
 pub struct Implicit {
     op: ImplicitViscous,
+    theta: Theta,
 }
 
 impl Implicit {
-    /// The scheme on `grid`.
-    pub fn new(grid: &MacGrid) -> Implicit {
+    /// The scheme `theta` on `grid`.
+    pub fn new(grid: &MacGrid, theta: Theta) -> Implicit {
         Implicit {
             op: ImplicitViscous::new(grid),
+            theta,
         }
     }
 }
 
 impl super::ViscousStep for Implicit {
     fn scheme(&self) -> crate::scene::ViscousScheme {
-        crate::scene::ViscousScheme::GridImplicit
+        self.theta.scheme()
     }
 
     fn stable_dt(&self, _grid: &MacGrid, _nu: f64) -> f64 {
@@ -231,7 +321,7 @@ impl super::ViscousStep for Implicit {
 
     fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
         self.op
-            .step(io.u, io.v, io.out_u, io.out_v, io.nu, io.force, io.dt)
+            .theta_step(self.theta, io)
             .map_err(|e| e.to_string())
     }
 }

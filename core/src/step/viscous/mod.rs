@@ -1,7 +1,9 @@
 //! The viscous step, one file per scheme of [`ViscousScheme`], each a [`ViscousStep`]:
 //! `grid` (explicit 5-point on the MAC grid), `grid_implicit` (backward Euler on the MAC grid,
-//! CFL-limited only; the default) and `mps` (the seed's MPS Laplacian on the particles, before
-//! P2G). The scene's scheme is resolved once at setup through the registry [`ALL`].
+//! CFL-limited only; the default), `crank_nicolson` (the same operator with theta = 1/2:
+//! second order in dt; [`grid_implicit`] holds the theta method, [`cut_implicit`] its cut-cell
+//! rows) and `mps` (the seed's MPS Laplacian on the particles, before P2G). The scene's scheme
+//! is resolved once at setup through the registry [`ALL`].
 
 pub mod cut_implicit;
 pub mod grid;
@@ -29,6 +31,11 @@ pub struct GridInput<'a> {
     pub u: &'a [f64],
     /// v faces of the input, L/T.
     pub v: &'a [f64],
+    /// u faces of the field at the start of the step `u_n` (the input without the old pressure
+    /// impulse), which the explicit share of `crank_nicolson` acts on, L/T.
+    pub base_u: &'a [f64],
+    /// v faces of `u_n`, L/T.
+    pub base_v: &'a [f64],
     /// Predicted u faces (output), L/T.
     pub out_u: &'a mut [f64],
     /// Predicted v faces (output), L/T.
@@ -93,8 +100,17 @@ pub struct Entry {
     pub make: fn(&MacGrid, f64) -> Box<dyn ViscousStep>,
 }
 
+/// The theta-method schemes on `g`: the Shortley-Weller rows of the curved wall in
+/// `solids_method: cut` (LU), the symmetric 5-point operator otherwise (Cholesky).
+fn theta_scheme(g: &MacGrid, theta: grid_implicit::Theta) -> Box<dyn ViscousStep> {
+    match cut_implicit::CutImplicit::new(g, theta) {
+        Some(c) => Box::new(c),
+        None => Box::new(grid_implicit::Implicit::new(g, theta)),
+    }
+}
+
 /// Every viscous scheme.
-pub const ALL: [Entry; 3] = [
+pub const ALL: [Entry; 4] = [
     Entry {
         name: "grid",
         scheme: ViscousScheme::Grid,
@@ -103,11 +119,12 @@ pub const ALL: [Entry; 3] = [
     Entry {
         name: "grid_implicit",
         scheme: ViscousScheme::GridImplicit,
-        make: |g, _| match cut_implicit::CutImplicit::new(g) {
-            // `solids_method: cut`: the Shortley-Weller rows of the curved wall (LU)
-            Some(c) => Box::new(c),
-            None => Box::new(grid_implicit::Implicit::new(g)),
-        },
+        make: |g, _| theta_scheme(g, grid_implicit::Theta::BackwardEuler),
+    },
+    Entry {
+        name: "crank_nicolson",
+        scheme: ViscousScheme::CrankNicolson,
+        make: |g, _| theta_scheme(g, grid_implicit::Theta::CrankNicolson),
     },
     Entry {
         name: "mps",
@@ -151,6 +168,8 @@ mod tests {
             let io = GridInput {
                 u: &u,
                 v: &v,
+                base_u: &u,
+                base_v: &v,
                 out_u: &mut ou,
                 out_v: &mut ov,
                 nu: 0.01,
