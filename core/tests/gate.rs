@@ -133,7 +133,7 @@ fn topologies() -> Vec<(&'static str, Scene)> {
     let mut open = base.clone();
     open.boundaries.left = Boundary::Inflow {
         profile: Default::default(),
-        velocity: 1.0,
+        velocity: mlemp_core::scene::Amplitude::Constant(1.0),
         from: None,
         to: None,
     };
@@ -223,7 +223,7 @@ fn every_shipped_case_validates_and_sets_up() {
         Simulation::new(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert_eq!(n, 20);
+    assert_eq!(n, 21);
 }
 
 #[test]

@@ -27,6 +27,18 @@ const MPS_SOLID: &str = r#"{
     "stop": {"t_end": 0.01}
 }"#;
 
+/// Time-dependent inflows (issue 14 item 4): a table that dips below zero at its row 1 within
+/// [0, t_end], and a ramp of zero duration.
+const BAD_INFLOWS: &str = r#"{
+    "grid": {"nx": 16, "ny": 16},
+    "boundaries": {
+        "left": {"type": "inflow", "velocity": {"table": [[0.0, 1.0], [0.5, -0.2], [1.0, 1.0]]}},
+        "bottom": {"type": "inflow", "velocity": {"ramp": {"to": 1.0, "over": 0.0}}},
+        "right": {"type": "outflow"}
+    },
+    "stop": {"t_end": 1.0}
+}"#;
+
 fn client_binary() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
     let dir = exe
@@ -109,6 +121,13 @@ async fn validate_run_and_post_report_the_same_pointers() {
             ],
         ),
         (MPS_SOLID, vec!["/schemes/viscous"]),
+        (
+            BAD_INFLOWS,
+            vec![
+                "/boundaries/bottom/velocity/ramp/over",
+                "/boundaries/left/velocity/table/1",
+            ],
+        ),
     ];
     for (text, want) in cases {
         let want: Vec<String> = want.into_iter().map(String::from).collect();

@@ -33,7 +33,8 @@ fn open_reference(
     let mean = Side::ALL
         .iter()
         .find_map(|&s| match scene.boundaries.get(s) {
-            Boundary::Inflow { velocity, .. } => Some(*velocity),
+            // the amplitude at the end of the run (its plateau for a ramp)
+            Boundary::Inflow { velocity, .. } => Some(velocity.at(scene.stop.t_end)),
             _ => None,
         });
     let (c0, c1) = coord

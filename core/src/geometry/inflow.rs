@@ -23,6 +23,7 @@ use crate::input_error::SceneError;
 
 /// A linear ramp from 0 to `to` over `over`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Ramp {
     /// The amplitude reached at `t = over` and kept after, L/T.
@@ -33,6 +34,7 @@ pub struct Ramp {
 
 /// `A sin(omega t + phase) + offset`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Sine {
     /// A, L/T.
@@ -60,13 +62,30 @@ pub enum Amplitude {
     Table(Vec<[f64; 2]>),
 }
 
-/// The object forms, externally tagged.
+/// The object forms, externally tagged (one key: `ramp`, `sine` or `table`).
 #[derive(Serialize, Deserialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
-enum Varying {
+pub enum Varying {
+    /// `{"ramp": {"to": U, "over": T}}`.
     Ramp(Ramp),
+    /// `{"sine": {"amplitude": A, "omega": w, "phase": phi, "offset": c}}`.
     Sine(Sine),
+    /// `{"table": [[t, U], ...]}`: rows `[t (T), U (L/T)]`, times strictly increasing.
     Table(Vec<[f64; 2]>),
+}
+
+/// The wire form of an [`Amplitude`] for the OpenAPI schema (`oneOf` a number, L/T, or one
+/// of the object forms); parsing goes through [`Amplitude`]'s own `Deserialize`, whose errors
+/// name the form that was expected.
+#[derive(Serialize)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema), schema(as = Amplitude))]
+#[serde(untagged)]
+pub enum AmplitudeRepr {
+    /// A constant amplitude, L/T.
+    Constant(f64),
+    /// A time-dependent amplitude.
+    Varying(Varying),
 }
 
 impl Serialize for Amplitude {
@@ -143,6 +162,102 @@ impl Amplitude {
                     }
                 }
                 rows[rows.len() - 1][1]
+            }
+        }
+    }
+
+    /// True when `U` depends on time (every form but a number).
+    pub fn varies(&self) -> bool {
+        !matches!(self, Amplitude::Constant(_))
+    }
+
+    /// The mean `(1 / (t1 - t0)) int_{t0}^{t1} U dt` over a step, L/T (`U(t0)` when
+    /// `t1 == t0`): exact for every form. The piecewise-linear forms sum trapezoids between
+    /// their breakpoints (inside one linear piece: `(U(t0) + U(t1)) / 2`, so a constant comes
+    /// back bit for bit); the sine is `A sin(w t_m + phi) sinc(w h) + c` with `t_m` the
+    /// midpoint and `h = (t1 - t0) / 2` (the difference of cosines without cancellation).
+    pub fn mean_over(&self, t0: f64, t1: f64) -> f64 {
+        if t1 == t0 {
+            return self.at(t0);
+        }
+        match self {
+            Amplitude::Constant(u) => *u,
+            Amplitude::Sine(s) => {
+                let (tm, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+                let x = s.omega * h;
+                let sinc = if x.abs() < 1e-4 {
+                    1.0 - x * x / 6.0
+                } else {
+                    x.sin() / x
+                };
+                s.amplitude * (s.omega * tm + s.phase).sin() * sinc + s.offset
+            }
+            Amplitude::Ramp(r) => self.trapezoids(&[0.0, r.over], t0, t1),
+            Amplitude::Table(rows) => {
+                // breakpoints only: no allocation per step for tables up to 64 rows
+                let mut b = [0.0; 64];
+                if rows.len() <= b.len() {
+                    for (x, r) in b.iter_mut().zip(rows) {
+                        *x = r[0];
+                    }
+                    self.trapezoids(&b[..rows.len()], t0, t1)
+                } else {
+                    let b: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+                    self.trapezoids(&b, t0, t1)
+                }
+            }
+        }
+    }
+
+    /// Mean of a piecewise-linear `U` with the (increasing) breakpoints `breaks` over
+    /// `[t0, t1]` (either order).
+    fn trapezoids(&self, breaks: &[f64], t0: f64, t1: f64) -> f64 {
+        let (a, b) = (t0.min(t1), t0.max(t1));
+        let inside = breaks.iter().filter(|&&t| t > a && t < b);
+        if inside.clone().next().is_none() {
+            return 0.5 * (self.at(a) + self.at(b));
+        }
+        let (mut sum, mut prev) = (0.0, a);
+        for &t in inside.chain(std::iter::once(&b)) {
+            sum += 0.5 * (self.at(prev) + self.at(t)) * (t - prev);
+            prev = t;
+        }
+        sum / (b - a)
+    }
+
+    /// The largest `|U|` over `[0, t_end]`, L/T: the speed scale of the inflow (velocity
+    /// scale, adaptive dt, physical range). A `t_end` that is not a positive finite time
+    /// (refused elsewhere) gives the bound over all `t >= 0`; NaN when a parameter is NaN.
+    pub fn peak(&self, t_end: f64) -> f64 {
+        if !self.is_finite() {
+            return f64::NAN;
+        }
+        if let Amplitude::Constant(u) = self {
+            return u.abs();
+        }
+        let t_end = if t_end.is_finite() && t_end > 0.0 {
+            t_end
+        } else {
+            match self {
+                Amplitude::Sine(s) => return s.offset.abs() + s.amplitude.abs(),
+                Amplitude::Ramp(r) => r.over,
+                Amplitude::Table(rows) => rows.last().map_or(0.0, |r| r[0].max(0.0)),
+                Amplitude::Constant(_) => 0.0,
+            }
+        };
+        self.maximum(t_end).0.abs().max(self.minimum(t_end).0.abs())
+    }
+
+    /// True when every parameter is a finite number (and a table has a row).
+    pub fn is_finite(&self) -> bool {
+        match self {
+            Amplitude::Constant(u) => u.is_finite(),
+            Amplitude::Ramp(r) => r.to.is_finite() && r.over.is_finite(),
+            Amplitude::Sine(s) => [s.amplitude, s.omega, s.phase, s.offset]
+                .iter()
+                .all(|x| x.is_finite()),
+            Amplitude::Table(rows) => {
+                !rows.is_empty() && rows.iter().flatten().all(|x| x.is_finite())
             }
         }
     }
@@ -250,15 +365,39 @@ impl Amplitude {
 
     /// An error (pointer relative to the amplitude, i.e. `""`) when `U` falls below 0 somewhere
     /// in `[0, t_end]` (T): an inflow must not turn into an outflow.
+    ///
+    /// For a table the pointer names the row to change (`/table/K`): the row at the time of
+    /// the minimum, or the lower end of the segment holding it (whose value is negative).
     pub fn check_non_negative(&self, t_end: f64) -> Option<SceneError> {
         let (u, t) = self.minimum(t_end);
-        (u < 0.0).then(|| {
-            error(
-                "",
-                format!("the inflow amplitude falls to {u} at t = {t} within [0, {t_end}]; it must stay >= 0"),
-                self,
-            )
+        if u >= 0.0 {
+            return None;
+        }
+        let message = format!(
+            "the inflow amplitude falls to {u} at t = {t} within [0, {t_end}]; it must stay >= 0"
+        );
+        Some(match self {
+            Amplitude::Table(rows) => {
+                let k = Self::offending_row(rows, t);
+                error(format!("/table/{k}"), message, rows[k])
+            }
+            _ => error("", message, self),
         })
+    }
+
+    /// The row of a (non-empty, increasing) table that makes its value at `t` lowest: the
+    /// row at `t`, else the lower of the two rows around `t` (the first / last outside them).
+    fn offending_row(rows: &[[f64; 2]], t: f64) -> usize {
+        let n = rows.len();
+        if let Some(k) = rows.iter().position(|r| r[0] == t) {
+            return k;
+        }
+        match rows.iter().position(|r| r[0] > t) {
+            Some(0) => 0,
+            None => n - 1,
+            Some(k) if rows[k][1] < rows[k - 1][1] => k,
+            Some(k) => k - 1,
+        }
     }
 }
 
@@ -342,6 +481,85 @@ mod tests {
     }
 
     #[test]
+    fn step_means_are_exact() {
+        // hand integrals: ramp 2 min(1, t / 4); 2 sin(pi t) + 1; the table of `evaluation`
+        let ramp = Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 });
+        assert_eq!(ramp.mean_over(1.0, 3.0), 1.0);
+        assert_eq!(ramp.mean_over(2.0, 6.0), 1.75); // (3 + 4) / 4
+        assert_eq!(ramp.mean_over(-1.0, 1.0), 0.125); // 0 before t = 0
+        assert_eq!(ramp.mean_over(5.0, 7.0), 2.0);
+        let sine = Amplitude::Sine(Sine {
+            amplitude: 2.0,
+            omega: PI,
+            phase: 0.0,
+            offset: 1.0,
+        });
+        assert!((sine.mean_over(0.0, 1.0) - (4.0 / PI + 1.0)).abs() < 1e-15);
+        assert!((sine.mean_over(0.3, 2.3) - 1.0).abs() < 1e-15, "a whole period");
+        // a tiny step: the midpoint value, no cancellation (the cosine difference would lose
+        // 9 digits here)
+        let (t, h) = (0.37, 1e-9);
+        assert!((sine.mean_over(t, t + h) - sine.at(t + 0.5 * h)).abs() < 1e-15);
+        assert_eq!(sine.mean_over(0.5, 0.5), sine.at(0.5));
+        let table = Amplitude::Table(vec![[1.0, 0.0], [2.0, 4.0], [4.0, 1.0]]);
+        assert_eq!(table.mean_over(0.0, 3.0), 1.75); // (0 + 2 + 3.25) / 3
+        assert_eq!(table.mean_over(3.0, 10.0), 7.75 / 7.0); // (1.75 + 6) / 7
+        assert_eq!(table.mean_over(2.5, 3.5), 2.5); // inside one piece
+        // a constant in any form comes back bit for bit
+        let u = 0.1 + 0.2;
+        for a in [
+            Amplitude::Constant(u),
+            Amplitude::Table(vec![[0.0, u]]),
+            Amplitude::Table(vec![[0.0, u], [5.0, u]]),
+        ] {
+            assert_eq!(a.mean_over(0.013, 0.0261), u, "{a:?}");
+            assert_eq!(a.at(0.7), u, "{a:?}");
+        }
+        // every form against a fine midpoint sum
+        for a in [ramp, sine, table] {
+            for (t0, t1) in [(0.0, 0.9), (0.8, 2.7), (1.9, 4.6)] {
+                let n = 200_000;
+                let dt = (t1 - t0) / n as f64;
+                let mid = (0..n)
+                    .map(|k| a.at(t0 + (k as f64 + 0.5) * dt))
+                    .sum::<f64>()
+                    / n as f64;
+                assert!((a.mean_over(t0, t1) - mid).abs() < 1e-9, "{a:?} {t0} {t1}");
+            }
+        }
+    }
+
+    #[test]
+    fn peak_is_the_largest_speed_of_the_run() {
+        let s = Amplitude::Sine(Sine {
+            amplitude: -0.5,
+            omega: 2.0,
+            phase: 0.0,
+            offset: 1.0,
+        });
+        assert_eq!(s.peak(3.0), 1.5);
+        assert_eq!(s.peak(f64::NAN), 1.5, "no valid t_end: the bound over all time");
+        assert_eq!(
+            Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).peak(1.0),
+            0.5
+        );
+        assert_eq!(Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).peak(9.0), 2.0);
+        assert_eq!(
+            Amplitude::Table(vec![[0.0, 1.0], [2.0, 3.0], [4.0, 0.0]]).peak(10.0),
+            3.0
+        );
+        assert_eq!(Amplitude::Constant(-0.25).peak(1.0), 0.25);
+        assert!(
+            Amplitude::Ramp(Ramp {
+                to: f64::NAN,
+                over: 1.0
+            })
+            .peak(1.0)
+            .is_nan()
+        );
+    }
+
+    #[test]
     fn validation_pointers() {
         let p =
             |a: Amplitude| -> Vec<String> { a.validate().into_iter().map(|e| e.pointer).collect() };
@@ -389,7 +607,8 @@ mod tests {
         assert_eq!(t.minimum(1.0), (0.0, 1.0));
         assert!(t.check_non_negative(1.0).is_none());
         let e = t.check_non_negative(1.5).unwrap();
-        assert_eq!(e.pointer, "");
+        // the row that brings the value down: [2, -1]
+        assert_eq!(e.pointer, "/table/1");
         assert!(e.message.contains("-0.5 at t = 1.5"), "{}", e.message);
         assert!(Amplitude::Constant(-0.1).check_non_negative(0.0).is_some());
     }

@@ -35,8 +35,23 @@ pub struct CutRow {
     pub cols: Vec<(usize, f64)>,
     /// Known part (fixed faces, domain ghosts' constants, walls at rest), (L/T)/L^2.
     pub rhs: f64,
+    /// The fixed-face neighbours in `rhs` and their coefficients (face, 1/L^2), so that a
+    /// time-dependent inflow can be re-read ([`CutRow::rhs_at`]).
+    pub fixed: Vec<(usize, f64)>,
+    /// `rhs` without the fixed faces' terms, (L/T)/L^2.
+    pub rhs_ghosts: f64,
     /// The face lies within `THETA_MIN h` of the wall: `u_c = 0`.
     pub pinned: bool,
+}
+
+impl CutRow {
+    /// The known part with the fixed faces' current values `fixed` (the component's face
+    /// array, e.g. [`MacGrid::u_fixed`] after [`MacGrid::set_inflow_time`]), (L/T)/L^2.
+    pub fn rhs_at(&self, fixed: &[f64]) -> f64 {
+        self.fixed
+            .iter()
+            .fold(self.rhs_ghosts, |r, &(f, a)| r + a * fixed[f])
+    }
 }
 
 /// A ghost face and its value `sum coef * u_src` over unknown faces.
@@ -127,6 +142,8 @@ impl MacGrid {
                 diag: 0.0,
                 cols: Vec::new(),
                 rhs: 0.0,
+                fixed: Vec::new(),
+                rhs_ghosts: 0.0,
                 pinned: theta.iter().any(|&t| t < THETA_MIN),
             };
             for axis in 0..2 {
@@ -146,10 +163,14 @@ impl MacGrid {
                         Nb::Value(x) => {
                             row.diag += a;
                             row.rhs += a * x;
+                            if let Some(f) = idx[s] {
+                                row.fixed.push((f, a));
+                            }
                         }
                         Nb::Ghost { sign, c } => {
                             row.diag += (1.0 - sign) * a;
                             row.rhs += a * c;
+                            row.rhs_ghosts += a * c;
                         }
                     }
                 }

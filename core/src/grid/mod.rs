@@ -23,7 +23,7 @@ pub use cut::CutGeometry;
 pub use sampling::{PadStencil, Padded, Stencil};
 pub use surface::WallFace;
 
-use crate::scene::{Boundary, InflowProfile, Scene, Side};
+use crate::scene::{Amplitude, Boundary, InflowProfile, Scene, Side};
 
 /// `x.floor()` without the libm call (x86-64 without SSE4.1 has no rounding instruction; this
 /// was 6% of a cavity step). Exact for finite |x| < 2^63; NaN gives 0, as `NaN as isize` does.
@@ -149,6 +149,39 @@ pub struct MacGrid {
     pub surface: Vec<WallFace>,
     /// The cut-cell geometry (`solids_method: cut` with at least one solid), else None.
     pub cut: Option<CutGeometry>,
+    /// The inflow sides whose amplitude depends on time ([`MacGrid::set_inflow_time`]).
+    inflows: Vec<InflowFaces>,
+}
+
+/// The fixed faces of one time-dependent inflow side: face `k` covering `[a, b]` along the
+/// side holds `inward inflow_flux(profile, U(t), from, to, a, b) / (b - a)` (L/T), the
+/// profile's mean over the face at the amplitude of time t.
+#[derive(Debug, Clone)]
+struct InflowFaces {
+    amplitude: Amplitude,
+    profile: InflowProfile,
+    /// The inflow span `[from, to]` along the side, L.
+    span: (f64, f64),
+    /// +1 on the left and bottom sides, -1 on the right and top (the normal into the domain).
+    inward: f64,
+    /// The faces are v-faces (bottom, top), else u-faces.
+    v: bool,
+    /// (face index, a, b) of each fixed face on the side.
+    faces: Vec<(usize, f64, f64)>,
+}
+
+/// The fixed normal velocity (L/T, positive along +x / +y) of a face covering `[a, b]` of an
+/// inflow side at amplitude `u`: the profile averaged over the face, so that the discrete
+/// inflow is `u x span`.
+fn inflow_face_value(
+    profile: InflowProfile,
+    u: f64,
+    (from, to): (f64, f64),
+    inward: f64,
+    a: f64,
+    b: f64,
+) -> f64 {
+    inward * inflow_flux(profile, u, from, to, a, b) / (b - a)
 }
 
 /// Inflow speed (normal, into the domain, L/T) at `s` along a side for a profile with mean
@@ -299,6 +332,7 @@ impl MacGrid {
             n_solids: scene.solids.len(),
             surface: Vec::new(),
             cut,
+            inflows: Vec::new(),
         };
         g.classify_faces(scene);
         g.close_cut_faces();
@@ -307,7 +341,8 @@ impl MacGrid {
     }
 
     /// Fill `u_kind`, `v_kind`, the fixed values (inflow profiles averaged over each face, so
-    /// the discrete inflow equals `velocity x span`) and the ghost sources of inactive faces.
+    /// the discrete inflow equals `velocity x span`, at the amplitude of t = 0), the faces of
+    /// the time-dependent inflows and the ghost sources of inactive faces.
     fn classify_faces(&mut self, scene: &Scene) {
         let (nx, ny, nux, nvy) = (self.nx, self.ny, self.nux, self.nvy);
         let fluid = |i: isize, j: isize| -> Option<bool> {
@@ -323,6 +358,42 @@ impl MacGrid {
             };
             ((0..nx as isize).contains(&i) && (0..ny as isize).contains(&j))
                 .then(|| !self.solid[j as usize * nx + i as usize])
+        };
+        // The time-dependent inflow sides (their faces are filled in below).
+        let mut inflows: Vec<(Side, InflowFaces)> = Vec::new();
+        for side in Side::ALL {
+            if let Boundary::Inflow {
+                profile,
+                velocity,
+                from,
+                to,
+            } = scene.boundaries.get(side)
+                && velocity.varies()
+            {
+                let len = match side {
+                    Side::Left | Side::Right => self.height,
+                    Side::Bottom | Side::Top => self.width,
+                };
+                inflows.push((
+                    side,
+                    InflowFaces {
+                        amplitude: velocity.clone(),
+                        profile: *profile,
+                        span: (from.unwrap_or(0.0), to.unwrap_or(len)),
+                        inward: match side {
+                            Side::Left | Side::Bottom => 1.0,
+                            Side::Right | Side::Top => -1.0,
+                        },
+                        v: matches!(side, Side::Bottom | Side::Top),
+                        faces: Vec::new(),
+                    },
+                ));
+            }
+        }
+        let mut record = |side: Side, k: usize, a: f64, b: f64| {
+            if let Some((_, f)) = inflows.iter_mut().find(|(s, _)| *s == side) {
+                f.faces.push((k, a, b));
+            }
         };
         // Normal velocity of a boundary face on `side` covering [a, b] along the side.
         let boundary = |side: Side, a: f64, b: f64| -> (FaceKind, f64) {
@@ -343,8 +414,8 @@ impl MacGrid {
                         Side::Left | Side::Bottom => 1.0,
                         Side::Right | Side::Top => -1.0,
                     };
-                    let q = inflow_flux(*profile, *velocity, f, t, a, b);
-                    (FaceKind::Fixed, inward * q / (b - a))
+                    let u = inflow_face_value(*profile, velocity.at(0.0), (f, t), inward, a, b);
+                    (FaceKind::Fixed, u)
                 }
                 _ => (FaceKind::Fixed, 0.0),
             }
@@ -362,8 +433,14 @@ impl MacGrid {
                 (u_kind[k], u_fixed[k]) = match (l, r) {
                     (Some(true), Some(true)) => (FaceKind::Active, 0.0),
                     (Some(true), Some(false)) | (Some(false), Some(true)) => (FaceKind::Fixed, 0.0),
-                    (None, Some(true)) => boundary(Side::Left, a, b),
-                    (Some(true), None) => boundary(Side::Right, a, b),
+                    (None, Some(true)) => {
+                        record(Side::Left, k, a, b);
+                        boundary(Side::Left, a, b)
+                    }
+                    (Some(true), None) => {
+                        record(Side::Right, k, a, b);
+                        boundary(Side::Right, a, b)
+                    }
                     _ => (FaceKind::Inactive, 0.0),
                 };
             }
@@ -381,12 +458,19 @@ impl MacGrid {
                 (v_kind[k], v_fixed[k]) = match (d, t) {
                     (Some(true), Some(true)) => (FaceKind::Active, 0.0),
                     (Some(true), Some(false)) | (Some(false), Some(true)) => (FaceKind::Fixed, 0.0),
-                    (None, Some(true)) => boundary(Side::Bottom, a, b),
-                    (Some(true), None) => boundary(Side::Top, a, b),
+                    (None, Some(true)) => {
+                        record(Side::Bottom, k, a, b);
+                        boundary(Side::Bottom, a, b)
+                    }
+                    (Some(true), None) => {
+                        record(Side::Top, k, a, b);
+                        boundary(Side::Top, a, b)
+                    }
                     _ => (FaceKind::Inactive, 0.0),
                 };
             }
         }
+        self.inflows = inflows.into_iter().map(|(_, f)| f).collect();
         self.u_kind = u_kind;
         self.u_fixed = u_fixed;
         self.v_kind = v_kind;
@@ -472,6 +556,31 @@ impl MacGrid {
                 if *kind == FaceKind::Fixed {
                     *x = *val;
                 }
+            }
+        }
+    }
+
+    /// True when some inflow amplitude depends on time: the fixed inflow faces change with
+    /// [`MacGrid::set_inflow_time`], and operators that cached them must re-read them.
+    pub fn inflow_varies(&self) -> bool {
+        !self.inflows.is_empty()
+    }
+
+    /// Set the fixed faces of the time-dependent inflows to their values at time `t` (T):
+    /// the profile's face mean at amplitude `U(t)` (the same expression as at setup, so an
+    /// amplitude equal to a constant gives the constant's faces bit for bit). No-op without
+    /// time-dependent inflows. The step calls it with the end of the step, `t_n + dt`, before
+    /// the viscous solve: the implicit solve and the projection enforce the inflow there.
+    pub fn set_inflow_time(&mut self, t: f64) {
+        for side in &self.inflows {
+            let u = side.amplitude.at(t);
+            let fixed = if side.v {
+                &mut self.v_fixed
+            } else {
+                &mut self.u_fixed
+            };
+            for &(k, a, b) in &side.faces {
+                fixed[k] = inflow_face_value(side.profile, u, side.span, side.inward, a, b);
             }
         }
     }

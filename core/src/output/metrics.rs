@@ -134,12 +134,14 @@ pub fn open_metrics(
     m
 }
 
-/// Mean speed of the first inflow side (0 without one), L/T.
+/// Mean speed of the first inflow side (0 without one), L/T: for a time-dependent amplitude
+/// its value at `t_end`, the state the developed-flow references are compared with (a ramp's
+/// plateau; the largest over the run would overstate a flow that has slowed down).
 fn inflow_mean(scene: &Scene) -> f64 {
     Side::ALL
         .iter()
         .find_map(|&s| match scene.boundaries.get(s) {
-            Boundary::Inflow { velocity, .. } => Some(*velocity),
+            Boundary::Inflow { velocity, .. } => Some(velocity.at(scene.stop.t_end)),
             _ => None,
         })
         .unwrap_or(0.0)

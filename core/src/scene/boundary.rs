@@ -1,5 +1,6 @@
 //! One boundary condition per side of the domain.
 
+pub use crate::geometry::inflow::Amplitude;
 use serde::{Deserialize, Serialize};
 
 /// The four sides. Default: no-slip walls at rest everywhere.
@@ -87,14 +88,18 @@ pub enum Boundary {
         #[serde(default)]
         velocity: [f64; 2],
     },
-    /// Prescribed inflow with mean speed `velocity` (L/T, into the domain) and a `uniform` or
-    /// `parabolic` profile, optionally only on the span `[from, to]` of the side (L).
+    /// Prescribed inflow with mean speed `velocity` (L/T, into the domain; constant or a
+    /// function of time, [`Amplitude`]) and a `uniform`, `parabolic` or `linear` profile,
+    /// optionally only on the span `[from, to]` of the side (L).
     Inflow {
         /// Shape of the inflow profile (default: uniform).
         #[serde(default)]
         profile: InflowProfile,
-        /// Mean inflow speed, into the domain, L/T.
-        velocity: f64,
+        /// Mean inflow speed U(t), into the domain, L/T: a number, or `{"ramp": {"to": U,
+        /// "over": T}}`, `{"sine": {"amplitude": A, "omega": w, "phase": phi, "offset": c}}`,
+        /// `{"table": [[t, U], ...]}` ([`Amplitude`]). Must stay >= 0 over `[0, t_end]`.
+        #[cfg_attr(feature = "utoipa", schema(value_type = crate::geometry::inflow::AmplitudeRepr))]
+        velocity: Amplitude,
         /// Start of the inflow span along the side, L (default: the side's start).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         from: Option<f64>,

@@ -11,7 +11,7 @@
 //! | domain width, height | `[1e-6, 1e6]` L |
 //! | cell aspect ratio dx / dy | `[1e-3, 1e3]` |
 //! | density | `[1e-6, 1e6]` M/L^2 |
-//! | every speed (largest component of a wall or initial velocity, inflow mean speed, vortex amplitude) | `<= 1e6` L/T |
+//! | every speed (largest component of a wall or initial velocity, inflow mean speed (its largest over `[0, t_end]`), vortex amplitude) | `<= 1e6` L/T |
 //! | body-force speed `sqrt(|f| L)` (L the longer side) | `<= 1e6` L/T |
 //! | cell Reynolds number `U h / nu` (U the scene's velocity scale, h the smaller cell side) | `>= 1e-6` when nu > 0 |
 //! | estimated steps `t_end / dt` | `<= 1e6 x stop.max_steps` |
@@ -106,7 +106,7 @@ fn speed(v: [f64; 2]) -> f64 {
 fn side_speed(s: &Scene, side: Side) -> f64 {
     match s.boundaries.get(side) {
         Boundary::Wall { velocity } => speed(*velocity),
-        Boundary::Inflow { velocity, .. } => velocity.abs(),
+        Boundary::Inflow { velocity, .. } => velocity.peak(s.stop.t_end),
         Boundary::Outflow | Boundary::Periodic | Boundary::Slip => 0.0,
     }
 }

@@ -35,7 +35,7 @@ pub mod text;
 mod time;
 mod validate;
 
-pub use boundary::{Boundaries, Boundary, InflowProfile, Side};
+pub use boundary::{Amplitude, Boundaries, Boundary, InflowProfile, Side};
 pub use compat::Rule;
 pub use discretisation::{GridSpec, ParticleSpec};
 pub use domain::{Domain, Solid, SolidsMethod};
@@ -170,7 +170,8 @@ impl Scene {
     }
 
     /// The velocity scale U of the scene, L/T: the largest of the initial speed bound, the
-    /// wall speeds, 1.5 x the inflow mean speeds, and for a body force `f` the smaller of the
+    /// wall speeds, 1.5 x the inflow mean speeds (the largest over `[0, t_end]` of a
+    /// time-dependent one, [`Amplitude::peak`]), and for a body force `f` the smaller of the
     /// viscous-balance speed `|f| h^2 / (8 nu)` (h the smaller domain side, doubled when one of
     /// its two sides is a free-slip wall, unbounded when both are) and the free-fall
     /// bound `10 sqrt(|f| L)` (L the larger side); 1 when all of these are zero.
@@ -181,7 +182,9 @@ impl Scene {
         for side in Side::ALL {
             match self.boundaries.get(side) {
                 Boundary::Wall { velocity } => u = u.max(velocity[0].hypot(velocity[1])),
-                Boundary::Inflow { velocity, .. } => u = u.max(1.5 * velocity.abs()),
+                Boundary::Inflow { velocity, .. } => {
+                    u = u.max(1.5 * velocity.peak(self.stop.t_end))
+                }
                 _ => {}
             }
         }

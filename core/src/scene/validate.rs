@@ -8,7 +8,9 @@
 use super::compat;
 use super::error::{SceneError, err};
 use super::magnitude;
-use super::{Boundary, EPS_SERIES_RADIUS, EpsSpec, MAX_CELLS, Reference, Scene, Side, Vortex};
+use super::{
+    Amplitude, Boundary, EPS_SERIES_RADIUS, EpsSpec, MAX_CELLS, Reference, Scene, Side, Vortex,
+};
 
 /// Most point probes a scene may name (each adds three columns to points.csv).
 pub const MAX_POINTS: usize = 256;
@@ -327,13 +329,7 @@ impl Scene {
                 Boundary::Inflow {
                     velocity, from, to, ..
                 } => {
-                    if !pos_f(*velocity) {
-                        e.push(err(
-                            format!("{base}/velocity"),
-                            "inflow mean speed must be positive (into the domain)",
-                            velocity,
-                        ));
-                    }
+                    e.extend(self.inflow_amplitude_errors(&format!("{base}/velocity"), velocity));
                     let len = match side {
                         Side::Left | Side::Right => self.domain.height,
                         Side::Bottom | Side::Top => self.domain.width,
@@ -351,6 +347,47 @@ impl Scene {
                 Boundary::Outflow | Boundary::Periodic | Boundary::Slip => {}
             }
         }
+    }
+
+    /// The problems of an inflow amplitude at `pointer`: a constant must be positive; a
+    /// time-dependent one must be well formed ([`Amplitude::validate`]: finite numbers,
+    /// `over > 0`, a non-empty table with increasing times), stay >= 0 over `[0, t_end]`
+    /// (an inflow must not turn into an outflow; a table's error names the row) and carry
+    /// flow at some time of the run.
+    fn inflow_amplitude_errors(&self, pointer: &str, a: &Amplitude) -> Vec<SceneError> {
+        let at = |mut x: SceneError| {
+            x.pointer = format!("{pointer}{}", x.pointer);
+            x
+        };
+        if let Amplitude::Constant(u) = a {
+            if pos_f(*u) {
+                return Vec::new();
+            }
+            return vec![err(
+                pointer,
+                "inflow mean speed must be positive (into the domain)",
+                u,
+            )];
+        }
+        let own = a.validate();
+        if !own.is_empty() {
+            return own.into_iter().map(at).collect();
+        }
+        let t_end = self.stop.t_end;
+        if !pos_f(t_end) {
+            return Vec::new(); // reported at /stop/t_end
+        }
+        if let Some(x) = a.check_non_negative(t_end) {
+            return vec![at(x)];
+        }
+        if a.maximum(t_end).0 <= 0.0 {
+            return vec![err(
+                pointer,
+                format!("the inflow amplitude stays 0 over [0, {t_end}]: no flow ever enters"),
+                a,
+            )];
+        }
+        Vec::new()
     }
 
     /// Each solid's shape rules (pointers `/solids/{k}/...`: a rectangle's edges, a circle's

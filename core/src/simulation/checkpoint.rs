@@ -84,6 +84,8 @@ impl Simulation {
         sim.model.v.clone_from(&cp.v);
         sim.model.p.clone_from(&cp.p);
         sim.model.clock = cp.clock;
+        // time-dependent inflows: the fixed faces the next step's P2G sees are those of now
+        sim.model.grid.set_inflow_time(cp.clock.time);
         sim.rng = cp.rng;
         sim.model.averager.clone_from(&cp.averager);
         sim.last = cp.last;

@@ -220,6 +220,8 @@ impl Stepper {
         let p2g_info = self.transfer_to_grid(m);
         let ms_p2g = ms(t0);
 
+        // time-dependent inflows: the implicit solve and the projection see U(t + dt)
+        m.grid.set_inflow_time(m.clock.time + dt);
         let t0 = Instant::now();
         self.viscous_grid(m, dt, step_no)?;
         ms_viscous += ms(t0);
@@ -240,7 +242,7 @@ impl Stepper {
 
         let t0 = Instant::now();
         advect::advect(m, &mut self.ws.keep, dt);
-        m.injector.inject(&m.grid, &mut m.parts, dt);
+        m.injector.inject(&m.grid, &mut m.parts, m.clock.time, dt);
         let carried = pr.midpoint().then_some(FacePair {
             u: &self.ws.u_pre,
             v: &self.ws.v_pre,

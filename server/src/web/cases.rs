@@ -25,6 +25,7 @@ cases!(
     "cavity-re100-fast",
     "cavity-re1000",
     "cavity-re400",
+    "channel-ramp",
     "channel-re100",
     "channel-re200",
     "couette-open-re100",

@@ -72,19 +72,23 @@ impl Rows {
         Ok(self.cache.len() - 1)
     }
 
+    /// Solve for one component; `fixed`: the grid's current fixed values when a
+    /// time-dependent inflow makes them differ from the rows' built `rhs`.
     fn solve(
         &mut self,
         input: &[f64],
         out: &mut [f64],
         dt_nu: f64,
         dt_f: f64,
+        fixed: Option<&[f64]>,
     ) -> Result<(), String> {
         let k = self.factor(dt_nu)?;
         for (r, row) in self.rows.iter().enumerate() {
+            let known = fixed.map_or(row.rhs, |f| row.rhs_at(f));
             self.rhs[r] = if row.pinned {
                 0.0
             } else {
-                input[row.face] + dt_f + dt_nu * row.rhs
+                input[row.face] + dt_f + dt_nu * known
             };
         }
         self.cache[k].1.solve_in_place(&mut self.rhs);
@@ -136,11 +140,16 @@ impl super::ViscousStep for CutImplicit {
         super::OldImpulse::Input
     }
 
-    fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+    fn grid(&mut self, grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
         let (dt, nu, f) = (io.dt, io.nu, io.force);
+        let varies = grid.inflow_varies();
+        let (fu, fv) = (
+            varies.then_some(&grid.u_fixed[..]),
+            varies.then_some(&grid.v_fixed[..]),
+        );
         let (ru, rv) = rayon::join(
-            || self.u.solve(io.u, io.out_u, dt * nu, dt * f[0]),
-            || self.v.solve(io.v, io.out_v, dt * nu, dt * f[1]),
+            || self.u.solve(io.u, io.out_u, dt * nu, dt * f[0], fu),
+            || self.v.solve(io.v, io.out_v, dt * nu, dt * f[1], fv),
         );
         ru.and(rv)
             .map_err(|e| format!("cut-cell viscous factorisation failed: {e}"))

@@ -89,6 +89,23 @@ impl Component {
         c
     }
 
+    /// Recompute the boundary right-hand side from the grid's current fixed values (a
+    /// time-dependent inflow, [`MacGrid::set_inflow_time`]): the same sums as [`Component::build`],
+    /// so unchanged values give the same bits; the matrix does not depend on them.
+    fn refresh_boundary(&mut self, neighbours: impl Fn(usize) -> [Nb; 4], coef: [f64; 4]) {
+        for (g, &f) in self.ghost_rhs.iter_mut().zip(&self.faces) {
+            let mut sum = 0.0;
+            for (nb, a) in neighbours(f).into_iter().zip(coef) {
+                match nb {
+                    Nb::Face(_) => {}
+                    Nb::Value(x) => sum += x * a,
+                    Nb::Ghost { c, .. } => sum += c * a,
+                }
+            }
+            *g = sum;
+        }
+    }
+
     fn factor(&mut self, dt_nu: f64) -> Result<usize, ImplicitError> {
         if let Some(k) = self.cache.iter().position(|(d, _)| *d == dt_nu) {
             return Ok(k);
@@ -167,6 +184,16 @@ impl ImplicitViscous {
         ImplicitViscous { u, v }
     }
 
+    /// Re-read the fixed face values of `grid` into the right-hand sides (call after
+    /// [`MacGrid::set_inflow_time`] when [`MacGrid::inflow_varies`]).
+    pub fn refresh_boundary(&mut self, grid: &MacGrid) {
+        let (ax, ay) = (1.0 / (grid.dx * grid.dx), 1.0 / (grid.dy * grid.dy));
+        self.u
+            .refresh_boundary(|k| grid.u_neighbours(k), [ax, ax, ay, ay]);
+        self.v
+            .refresh_boundary(|k| grid.v_neighbours(k), [ax, ax, ay, ay]);
+    }
+
     /// Solve `(I - dt nu lap) out = in + dt f` for both components.
     ///
     /// # Errors
@@ -229,7 +256,10 @@ impl super::ViscousStep for Implicit {
         super::OldImpulse::Input
     }
 
-    fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+    fn grid(&mut self, grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+        if grid.inflow_varies() {
+            self.op.refresh_boundary(grid);
+        }
         self.op
             .step(io.u, io.v, io.out_u, io.out_v, io.nu, io.force, io.dt)
             .map_err(|e| e.to_string())
