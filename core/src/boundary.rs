@@ -138,10 +138,7 @@ impl Injector {
         // per side: (mean amplitude over the step, amplitude at its end); 4 sides at most
         let mut amp = [(0.0, 0.0); 4];
         for (a, src) in amp.iter_mut().zip(&self.sources) {
-            *a = (
-                src.amplitude.mean_over(t, t + dt),
-                src.amplitude.at(t + dt),
-            );
+            *a = (src.amplitude.mean_over(t, t + dt), src.amplitude.at(t + dt));
         }
         for (lane, acc) in self.lanes.iter().zip(self.acc.iter_mut()) {
             let src = &self.sources[lane.source];
@@ -225,10 +222,14 @@ mod tests {
                     "{profile:?} step {step}"
                 );
             }
-            // measured: 0.50 (uniform: every lane half a spacing behind) / 9.4 (parabolic)
-            // particles of volume, against 20 lanes
+            // each lane emits within half a spacing of its travel (it starts half a spacing
+            // from emitting): at most lanes / 2 = 10 particles. Measured 9.991 (uniform: the
+            // 20 lanes in step) and 8.080 (parabolic)
             println!("{profile:?}: worst |N l0^2 - int Q dt| = {worst:.3} particles");
-            assert!(worst <= inj.lanes() as f64, "{profile:?}: {worst}");
+            assert!(
+                worst <= 0.5 * inj.lanes() as f64 + 1e-6,
+                "{profile:?}: {worst}"
+            );
             assert!(n as f64 * cell > 0.99 * integral(steps as f64 * dt) * span - 20.0 * cell);
         }
     }

@@ -96,12 +96,10 @@ fn a_constant_table_gives_the_numbers_of_the_plain_number() {
 
 #[test]
 fn a_constant_table_with_cut_cells_matches_the_plain_number_to_round_off() {
-    // cut cells: the viscous rows re-read their fixed faces in another summation order, so
-    // the two runs agree to round-off, not bit for bit (measured: 0 / 4.4e-16 after 20 steps)
-    let solid = [
-        "solids_method=cut",
-        "schemes.pressure_split=end",
-    ];
+    // cut cells: the viscous rows re-read their fixed faces (`CutRow::rhs_at`) in another
+    // summation order than the built row, so in general the runs agree to round-off only;
+    // measured here: identical (max |du| 0 after 20 steps: the inflow rows' other terms are 0)
+    let solid = ["solids_method=cut", "schemes.pressure_split=end"];
     let mut plain = channel(json!(0.8), &solid);
     plain.solids = vec![mlemp_core::scene::Solid::new(
         mlemp_core::geometry::shape::Shape::Circle(mlemp_core::geometry::shape::Circle {
@@ -126,14 +124,13 @@ fn a_constant_table_with_cut_cells_matches_the_plain_number_to_round_off() {
         run_steps(&plain, 20).checkpoint(),
         run_steps(&table, 20).checkpoint(),
     );
-    let du = a
-        .u
-        .iter()
-        .zip(&b.u)
-        .chain(a.v.iter().zip(&b.v))
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let du =
+        a.u.iter()
+            .zip(&b.u)
+            .chain(a.v.iter().zip(&b.v))
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
     println!("cut cells: constant table vs number, max |du| after 20 steps {du:.2e}");
     assert!(du < 1e-12, "{du}");
 }
@@ -178,7 +175,7 @@ fn bad_amplitudes_are_refused_with_their_pointers() {
         (json!(-1.0), vec![at("")]),
         (json!({"ramp": {"to": -1.0, "over": 2.0}}), vec![at("")]),
         (
-            json!({"sine": {"amplitude": 1.0, "omega": 1.0, "offset": 0.5}}),
+            json!({"sine": {"amplitude": 1.0, "omega": 2.0, "offset": 0.5}}),
             vec![at("")],
         ),
         // dips below zero at row 2 only
@@ -192,8 +189,14 @@ fn bad_amplitudes_are_refused_with_their_pointers() {
             vec![at("/table/2")],
         ),
         // form errors
-        (json!({"ramp": {"to": 1.0, "over": 0.0}}), vec![at("/ramp/over")]),
-        (json!({"ramp": {"to": 1.0, "over": -2.0}}), vec![at("/ramp/over")]),
+        (
+            json!({"ramp": {"to": 1.0, "over": 0.0}}),
+            vec![at("/ramp/over")],
+        ),
+        (
+            json!({"ramp": {"to": 1.0, "over": -2.0}}),
+            vec![at("/ramp/over")],
+        ),
         (json!({"table": []}), vec![at("/table")]),
         (
             json!({"table": [[0.0, 1.0], [1.0, 1.0], [1.0, 2.0]]}),
@@ -203,24 +206,36 @@ fn bad_amplitudes_are_refused_with_their_pointers() {
             json!({"table": [[0.0, 1.0], [2.0, 1.0], [1.0, 2.0]]}),
             vec![at("/table/2/0")],
         ),
-        (
-            json!({"ramp": {"to": 1.0, "over": 1.0, "from": 0.0}}),
-            vec![at("/ramp/from")],
-        ),
-        (json!({"square": {"to": 1.0}}), vec![at("")]),
-        (json!("fast"), vec![at("")]),
-        (json!({"table": [[0.0, 1.0], [1.0]]}), vec![at("/table/1")]),
         // no flow ever
         (json!({"ramp": {"to": 0.0, "over": 1.0}}), vec![at("")]),
     ] {
         assert_eq!(pointers(v.clone()), want, "{v}");
     }
+    // type errors: the parser's pointer stops at the side (inside the internally tagged
+    // boundary); the message names the place in the amplitude
+    for (v, message) in [
+        (
+            json!({"ramp": {"to": 1.0, "over": 1.0, "from": 0.0}}),
+            "velocity/ramp/from: unknown field `from`",
+        ),
+        (json!({"square": {"to": 1.0}}), "unknown variant `square`"),
+        (json!("fast"), "an inflow velocity: a number or one of"),
+        (
+            json!({"table": [[0.0, 1.0], [1.0]]}),
+            "velocity/table/1: invalid length 1",
+        ),
+    ] {
+        let mut base = case_value("channel-ramp", &[]);
+        base["boundaries"]["left"]["velocity"] = v.clone();
+        let e = Scene::from_value(&base).unwrap_err();
+        assert_eq!(e.len(), 1, "{v}: {e:?}");
+        assert_eq!(e[0].pointer, "/boundaries/left", "{v}");
+        assert!(e[0].message.contains(message), "{v}: {}", e[0].message);
+    }
     // non-negative over the run but negative after it: accepted
     assert!(pointers(json!({"table": [[0.0, 1.0], [3.0, 1.0], [5.0, -1.0]]})).is_empty());
     // sine bottoming out at exactly 0: accepted
-    assert!(
-        pointers(json!({"sine": {"amplitude": 1.0, "omega": 3.0, "offset": 1.0}})).is_empty()
-    );
+    assert!(pointers(json!({"sine": {"amplitude": 1.0, "omega": 3.0, "offset": 1.0}})).is_empty());
 }
 
 #[test]

@@ -75,9 +75,10 @@ pub enum Varying {
     Table(Vec<[f64; 2]>),
 }
 
-/// The wire form of an [`Amplitude`] for the OpenAPI schema (`oneOf` a number, L/T, or one
-/// of the object forms); parsing goes through [`Amplitude`]'s own `Deserialize`, whose errors
-/// name the form that was expected.
+// The wire form of an `Amplitude` for the OpenAPI schema only; parsing goes through
+// `Amplitude`'s own `Deserialize`, whose errors name the form that was expected.
+/// Mean inflow speed U(t), L/T: a number (constant) or one of the time-dependent forms `ramp`,
+/// `sine`, `table`.
 #[derive(Serialize)]
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema), schema(as = Amplitude))]
 #[serde(untagged)]
@@ -105,7 +106,9 @@ impl<'de> Deserialize<'de> for Amplitude {
         impl<'de> Visitor<'de> for V {
             type Value = Amplitude;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or one of {\"ramp\": ...}, {\"sine\": ...}, {\"table\": ...}")
+                f.write_str(
+                    "an inflow velocity: a number or one of {\"ramp\": ...}, {\"sine\": ...}, {\"table\": ...}",
+                )
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Amplitude, E> {
                 Ok(Amplitude::Constant(v))
@@ -117,7 +120,15 @@ impl<'de> Deserialize<'de> for Amplitude {
                 Ok(Amplitude::Constant(v as f64))
             }
             fn visit_map<M: MapAccess<'de>>(self, m: M) -> Result<Amplitude, M::Error> {
-                let v = Varying::deserialize(de::value::MapAccessDeserializer::new(m))?;
+                // through a Value, so that the message can say where inside the amplitude the
+                // problem is: inside a boundary (an internally tagged enum) the parser's own
+                // path stops at the side
+                let value = Value::deserialize(de::value::MapAccessDeserializer::new(m))?;
+                let v = serde_path_to_error::deserialize::<_, Varying>(value).map_err(|e| {
+                    let at = e.path().to_string().replace('.', "/").replace('[', "/");
+                    let at = at.replace(']', "");
+                    de::Error::custom(format!("velocity/{at}: {}", e.inner()))
+                })?;
                 Ok(match v {
                     Varying::Ramp(r) => Amplitude::Ramp(r),
                     Varying::Sine(s) => Amplitude::Sine(s),
@@ -440,14 +451,17 @@ mod tests {
 
     #[test]
     fn bad_forms_name_the_field() {
-        let (path, msg) =
-            parse(json!({"ramp": {"to": 1.0, "over": 1.0, "from": 0.0}})).unwrap_err();
-        assert_eq!(path, "ramp.from");
-        assert!(msg.contains("unknown field `from`"), "{msg}");
+        // the message names the place inside the amplitude (the parser's path cannot: inside
+        // a boundary it stops at the side)
+        let (_, msg) = parse(json!({"ramp": {"to": 1.0, "over": 1.0, "from": 0.0}})).unwrap_err();
+        assert!(
+            msg.starts_with("velocity/ramp/from: unknown field `from`"),
+            "{msg}"
+        );
         let (_, msg) = parse(json!({"square": {}})).unwrap_err();
         assert!(msg.contains("unknown variant `square`"), "{msg}");
-        let (path, _) = parse(json!({"table": [[0.0, 1.0], [1.0]]})).unwrap_err();
-        assert_eq!(path, "table[1]");
+        let (_, msg) = parse(json!({"table": [[0.0, 1.0], [1.0]]})).unwrap_err();
+        assert!(msg.starts_with("velocity/table/1: "), "{msg}");
         let (_, msg) = parse(json!("fast")).unwrap_err();
         assert!(msg.contains("a number or one of"), "{msg}");
     }
@@ -495,7 +509,10 @@ mod tests {
             offset: 1.0,
         });
         assert!((sine.mean_over(0.0, 1.0) - (4.0 / PI + 1.0)).abs() < 1e-15);
-        assert!((sine.mean_over(0.3, 2.3) - 1.0).abs() < 1e-15, "a whole period");
+        assert!(
+            (sine.mean_over(0.3, 2.3) - 1.0).abs() < 1e-15,
+            "a whole period"
+        );
         // a tiny step: the midpoint value, no cancellation (the cosine difference would lose
         // 9 digits here)
         let (t, h) = (0.37, 1e-9);
@@ -538,11 +555,12 @@ mod tests {
             offset: 1.0,
         });
         assert_eq!(s.peak(3.0), 1.5);
-        assert_eq!(s.peak(f64::NAN), 1.5, "no valid t_end: the bound over all time");
         assert_eq!(
-            Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).peak(1.0),
-            0.5
+            s.peak(f64::NAN),
+            1.5,
+            "no valid t_end: the bound over all time"
         );
+        assert_eq!(Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).peak(1.0), 0.5);
         assert_eq!(Amplitude::Ramp(Ramp { to: 2.0, over: 4.0 }).peak(9.0), 2.0);
         assert_eq!(
             Amplitude::Table(vec![[0.0, 1.0], [2.0, 3.0], [4.0, 0.0]]).peak(10.0),
