@@ -47,7 +47,7 @@ fn flux_follows_the_amplitude(s: &Scene) -> (usize, f64, f64, f64) {
 fn ramp_and_sine_inflow_fluxes_follow_the_amplitude_step_by_step() {
     let ramp = case("channel-ramp", &[]);
     let sine = channel(
-        json!({"sine": {"amplitude": 0.5, "omega": 6.283185307179586, "phase": 0.0, "offset": 1.0}}),
+        json!({"sine": {"amplitude": 0.5, "omega": std::f64::consts::TAU, "phase": 0.0, "offset": 1.0}}),
         &[],
     );
     for (name, s) in [("ramp", ramp), ("sine", sine)] {
@@ -57,9 +57,10 @@ fn ramp_and_sine_inflow_fluxes_follow_the_amplitude_step_by_step() {
              max |flux_out - flux_in| {imb:.2e}"
         );
         assert!(n > 20, "{name}: {n} steps");
-        // U ~ 1, H = 1, 10 faces: a few ulps
+        // U ~ 1, H = 1, 10 faces: a few ulps (measured 1.1e-16 / 4.4e-16)
         assert!(e_in < 1e-14, "{name}: flux_in off the amplitude by {e_in}");
-        // h = 0.1: |div| h / U at round-off
+        // h = 0.1: |div| h / U at round-off (measured 4.3e-14 / 6.2e-13 for |div|, and
+        // 7.7e-15 / 1.3e-13 for the outflow imbalance: ramp / sine)
         assert!(div * 0.1 < 1e-12, "{name}: divergence {div}");
         assert!(imb < 1e-12, "{name}: outflow misses the inflow by {imb}");
     }

@@ -39,12 +39,19 @@ const BAD_INFLOWS: &str = r#"{
     "stop": {"t_end": 1.0}
 }"#;
 
+/// The `mlemp-client` binary beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
+/// (as [`mlemp_tests::postgres::server_binary`]: for a target directory other builds share).
 fn client_binary() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    let dir = exe
-        .parent()
-        .and_then(|deps| deps.parent())
-        .expect("target/<profile>");
+    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => {
+            let exe = std::env::current_exe().expect("test executable");
+            exe.parent()
+                .and_then(|deps| deps.parent())
+                .expect("target/<profile>")
+                .to_path_buf()
+        }
+    };
     let bin = dir.join(format!("mlemp-client{}", std::env::consts::EXE_SUFFIX));
     assert!(
         bin.is_file(),

@@ -125,8 +125,14 @@ impl<'de> Deserialize<'de> for Amplitude {
                 // path stops at the side
                 let value = Value::deserialize(de::value::MapAccessDeserializer::new(m))?;
                 let v = serde_path_to_error::deserialize::<_, Varying>(value).map_err(|e| {
-                    let at = e.path().to_string().replace('.', "/").replace('[', "/");
-                    let at = at.replace(']', "");
+                    // `ramp.from`, `table[1]` -> `ramp/from`, `table/1`
+                    let at: String = e
+                        .path()
+                        .to_string()
+                        .chars()
+                        .filter(|&c| c != ']')
+                        .map(|c| if c == '.' || c == '[' { '/' } else { c })
+                        .collect();
                     de::Error::custom(format!("velocity/{at}: {}", e.inner()))
                 })?;
                 Ok(match v {
