@@ -27,12 +27,31 @@ const MPS_SOLID: &str = r#"{
     "stop": {"t_end": 0.01}
 }"#;
 
+/// Time-dependent inflows (issue 14 item 4): a table that dips below zero at its row 1 within
+/// [0, t_end], and a ramp of zero duration.
+const BAD_INFLOWS: &str = r#"{
+    "grid": {"nx": 16, "ny": 16},
+    "boundaries": {
+        "left": {"type": "inflow", "velocity": {"table": [[0.0, 1.0], [0.5, -0.2], [1.0, 1.0]]}},
+        "bottom": {"type": "inflow", "velocity": {"ramp": {"to": 1.0, "over": 0.0}}},
+        "right": {"type": "outflow"}
+    },
+    "stop": {"t_end": 1.0}
+}"#;
+
+/// The `mlemp-client` binary beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
+/// (as [`mlemp_tests::postgres::server_binary`]: for a target directory other builds share).
 fn client_binary() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    let dir = exe
-        .parent()
-        .and_then(|deps| deps.parent())
-        .expect("target/<profile>");
+    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => {
+            let exe = std::env::current_exe().expect("test executable");
+            exe.parent()
+                .and_then(|deps| deps.parent())
+                .expect("target/<profile>")
+                .to_path_buf()
+        }
+    };
     let bin = dir.join(format!("mlemp-client{}", std::env::consts::EXE_SUFFIX));
     assert!(
         bin.is_file(),
@@ -109,6 +128,13 @@ async fn validate_run_and_post_report_the_same_pointers() {
             ],
         ),
         (MPS_SOLID, vec!["/schemes/viscous"]),
+        (
+            BAD_INFLOWS,
+            vec![
+                "/boundaries/bottom/velocity/ramp/over",
+                "/boundaries/left/velocity/table/1",
+            ],
+        ),
     ];
     for (text, want) in cases {
         let want: Vec<String> = want.into_iter().map(String::from).collect();

@@ -74,7 +74,11 @@ impl Rows {
         Ok(self.cache.len() - 1)
     }
 
-    /// Solve `(I - theta dt nu lap) out = input + dt f + (1 - theta) dt nu lap base`.
+    /// Solve `(I - theta dt nu lap) out = input + dt f + (1 - theta) dt nu lap base`;
+    /// `fixed`: the grid's current fixed values when a time-dependent inflow makes them differ
+    /// from the rows' built `rhs` (the explicit share then uses them too: first order in time
+    /// at a varying inflow only).
+    #[allow(clippy::too_many_arguments)]
     fn solve(
         &mut self,
         input: &[f64],
@@ -83,16 +87,18 @@ impl Rows {
         theta: Theta,
         dt_nu: f64,
         dt_f: f64,
+        fixed: Option<&[f64]>,
     ) -> Result<(), String> {
         let th = theta.value();
         let implicit = th * dt_nu;
         let explicit = (1.0 - th) * dt_nu;
         let k = self.factor(implicit)?;
         for (r, row) in self.rows.iter().enumerate() {
+            let known = fixed.map_or(row.rhs, |f| row.rhs_at(f));
             self.rhs[r] = if row.pinned {
                 0.0
             } else {
-                let mut b = input[row.face] + dt_f + implicit * row.rhs;
+                let mut b = input[row.face] + dt_f + implicit * known;
                 if theta != Theta::BackwardEuler {
                     // a pinned neighbour is the wall value 0, as in the implicit share
                     let nb: f64 = row
@@ -101,7 +107,7 @@ impl Rows {
                         .filter(|&&(f, _)| !self.rows[self.index[f]].pinned)
                         .map(|&(f, a)| a * base[f])
                         .sum();
-                    b += explicit * (nb + row.rhs - row.diag * base[row.face]);
+                    b += explicit * (nb + known - row.diag * base[row.face]);
                 }
                 b
             };
@@ -157,16 +163,21 @@ impl super::ViscousStep for CutImplicit {
         super::OldImpulse::Input
     }
 
-    fn grid(&mut self, _grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
+    fn grid(&mut self, grid: &MacGrid, io: super::GridInput<'_>) -> Result<(), String> {
         let (dt, nu, f, th) = (io.dt, io.nu, io.force, self.theta);
+        let varies = grid.inflow_varies();
+        let (fu, fv) = (
+            varies.then_some(&grid.u_fixed[..]),
+            varies.then_some(&grid.v_fixed[..]),
+        );
         let (ru, rv) = rayon::join(
             || {
                 self.u
-                    .solve(io.u, io.base_u, io.out_u, th, dt * nu, dt * f[0])
+                    .solve(io.u, io.base_u, io.out_u, th, dt * nu, dt * f[0], fu)
             },
             || {
                 self.v
-                    .solve(io.v, io.base_v, io.out_v, th, dt * nu, dt * f[1])
+                    .solve(io.v, io.base_v, io.out_v, th, dt * nu, dt * f[1], fv)
             },
         );
         ru.and(rv)
