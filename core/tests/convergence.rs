@@ -107,21 +107,61 @@ fn taylor_green_plain_flip_decays_too_fast_at_first_order() {
     assert!(r[2].rate_err < 0.08 && r[2].velocity_err < 0.06, "{r:?}");
 }
 
+/// `schemes.viscous: crank_nicolson` on the same sequence (Re 100). Measured (dev profile):
+/// velocity error 1.81e-2 / 2.85e-3 / 1.85e-3 / 9.82e-4 at 16^2..128^2 (backward Euler above:
+/// 8.43e-3 / 8.26e-3 / 4.29e-3 / 2.07e-3), observed order 2.67 / 0.63 / 0.91. Crank-Nicolson
+/// removes the viscous step's share, 2.3x and 2.1x less error at 64^2 and 128^2, but at Re 100
+/// a first-order error of another part of the step is left: at fixed dt = 1/256 the decay-rate
+/// error is the same at 64^2 and 128^2 (-0.136 % and -0.134 %, measured with an earlier
+/// variant of the split), and it falls with dt. At Re 10 (next test), where the viscous step
+/// dominates, the order tends to 2.
 #[test]
-fn taylor_green_crank_nicolson_converges_at_second_order() {
-    let ns: Vec<usize> = std::env::var("TG_N")
-        .unwrap()
-        .split(',')
-        .map(|x| x.parse().unwrap())
-        .collect();
-    let extra = std::env::var("TG_SET").unwrap_or_default();
-    for n in ns {
-        for o in [r#"schemes.viscous="crank_nicolson""#, r#"schemes.viscous="grid_implicit""#] {
-            let t0 = std::time::Instant::now();
-            let mut ov = vec![o];
-            ov.extend(extra.split(' ').filter(|x| !x.is_empty()));
-            let r = periodic_taylor_green(n, false, &ov);
-            println!("MEASURE {n} {o} {extra} {r:?} {:.2}s", t0.elapsed().as_secs_f64());
-        }
-    }
+fn taylor_green_crank_nicolson_re100_is_pinned() {
+    let r = pin_sequence(
+        "crank_nicolson Re 100",
+        &[16, 32, 64, 128],
+        false,
+        &[r#"schemes.viscous="crank_nicolson""#],
+        &[1.810e-2, 2.850e-3, 1.846e-3, 9.825e-4],
+        &[2.000e-2, -2.968e-3, -2.703e-3, -1.359e-3],
+        &[2.67, 0.63, 0.91],
+    );
+    // against the backward-Euler numbers of the test above
+    assert!(r[2].velocity_err < 0.5 * 4.29e-3 && r[3].velocity_err < 0.5 * 2.07e-3);
+}
+
+/// Second order in time where the viscous step dominates: the same vortex at Re 10
+/// (`nu = 0.1`, to t = 0.25, where the amplitude has decayed to e^-2 = 0.14), CFL 0.5, so dt
+/// ~ h. Measured (dev profile): Crank-Nicolson velocity error 1.03e-2 / 3.46e-3 / 1.02e-3 /
+/// 2.87e-4 at 16^2..128^2, observed order 1.58 / 1.76 / 1.83 (tending to 2); backward Euler
+/// 0.246 / 0.125 / 6.20e-2 / 3.08e-2, order 0.98 / 1.01 / 1.01 (its decay-rate error about
+/// -dt nu k^2 / 2 with k^2 = 8 pi^2: -11.3 % at 16^2). 24x to 107x less error.
+#[test]
+fn taylor_green_re10_crank_nicolson_is_second_order() {
+    let re10 = ["fluid.viscosity=0.1", "stop.t_end=0.25"];
+    let cn = pin_sequence(
+        "crank_nicolson Re 10",
+        &[16, 32, 64, 128],
+        false,
+        &[re10[0], re10[1], r#"schemes.viscous="crank_nicolson""#],
+        &[1.0330e-2, 3.4633e-3, 1.0195e-3, 2.8719e-4],
+        &[-2.7120e-3, -1.5373e-3, -5.2059e-4, -1.5401e-4],
+        &[1.58, 1.76, 1.83],
+    );
+    let be = pin_sequence(
+        "grid_implicit Re 10",
+        &[16, 32, 64, 128],
+        false,
+        &re10,
+        &[0.24559, 0.12496, 6.2042e-2, 3.0784e-2],
+        &[-0.11309, -6.0120e-2, -3.0581e-2, -1.5379e-2],
+        &[0.98, 1.01, 1.01],
+    );
+    let p = observed_order(cn[2].velocity_err, cn[3].velocity_err);
+    assert!(p > 1.7, "Crank-Nicolson order {p} at 64^2 -> 128^2");
+    assert!(
+        cn.iter()
+            .zip(&be)
+            .all(|(c, b)| c.velocity_err < 0.05 * b.velocity_err)
+    );
 }

@@ -308,8 +308,7 @@ pub const RULES: &[Rule] = &[
                 && (!matches!(
                     s.schemes.viscous,
                     ViscousScheme::GridImplicit | ViscousScheme::CrankNicolson
-                )
-                    || s.schemes.p2g != P2gScheme::Kernel
+                ) || s.schemes.p2g != P2gScheme::Kernel
                     || s.schemes.g2p != G2pScheme::Bilinear)
         },
         example: r#"{"solids_method": "cut", "schemes": {"viscous": "grid"}}"#,

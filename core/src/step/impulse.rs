@@ -3,7 +3,6 @@
 //! half impulse the particles carry (see [`crate::scene::PressureSplit`]).
 
 use crate::grid::{Ghost, MacGrid};
-use crate::particles::Particles;
 use crate::step::pressure::solver::subtract_gradient;
 
 /// Add `tau (f - grad p / rho)` (the pressure `p` of the fluid cells, `force` per unit mass)
@@ -38,20 +37,6 @@ pub fn half(
     v.iter_mut().for_each(|q| *q = 0.0);
     add_old(grid, p, 0.5 * dt, rho, force, u, v);
     grid.fill_ghosts(u, v, Ghost::Odd);
-}
-
-/// `u_p -= I_odd(h)(x_p)` for every particle: the half impulse `h` (face fields with odd ghosts,
-/// from [`half`]) bilinearly sampled at the particle, as G2P samples what it carries.
-pub fn give_back(grid: &MacGrid, parts: &mut Particles, hu: &[f64], hv: &[f64]) {
-    use rayon::prelude::*;
-    let Particles { x, y, u, v, .. } = parts;
-    (x.par_iter(), y.par_iter(), u.par_iter_mut(), v.par_iter_mut())
-        .into_par_iter()
-        .with_min_len(1024)
-        .for_each(|(&x, &y, u, v)| {
-            *u -= grid.sample_u(hu, x, y, Ghost::Odd);
-            *v -= grid.sample_v(hv, x, y, Ghost::Odd);
-        });
 }
 
 /// Add the constant `a` to every active face (the faces a body force acts on).

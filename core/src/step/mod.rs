@@ -2,8 +2,7 @@
 //!
 //! 1. [`viscous`] on the particles (`mps` only);
 //! 2. [`p2g`]: particle velocities -> MAC faces (with transfer `apic` each particle sends its
-//!    affine field `u_p + C_p (x_f - x_p)`; under the `midpoint` split each particle first
-//!    gives back the old half impulse at its new position, [`impulse::give_back`]);
+//!    affine field `u_p + C_p (x_f - x_p)`);
 //! 3. [`viscous`] on the grid and the body force; with `grid_implicit`, `crank_nicolson` or
 //!    the `midpoint` pressure split it starts from the old pressure impulse ([`impulse`]:
 //!    incremental pressure correction);
@@ -293,31 +292,7 @@ impl Stepper {
     }
 
     /// Phase 2: P2G into `u_p2g` (the previous field kept on empty faces).
-    ///
-    /// Under the `midpoint` split each particle carries the half impulse
-    /// `h = dt_old (f - grad p / rho) / 2` it received at its departure point; before P2G it
-    /// gives back the same field sampled at its arrival point, `u_p -= I_odd(h)(x_p)`, so the
-    /// particle has received `dt_old / 2 (a(x_departure) - a(x_arrival))` on top of the
-    /// arrival's full impulse (the trapezoidal rule along the path, second order), and what is
-    /// taken off passes through the same P2G weights and wall images as what was carried.
-    /// (Taking `h` off the faces after P2G instead is the same in the interior, but not next to a
-    /// wall, where a particle's image sends `-u_p`, carried part included: the first faces lost
-    /// momentum every step, 5-7 % of the DFG drag.)
-    fn transfer_to_grid(&mut self, m: &mut Model) -> Option<p2g::P2gInfo> {
-        let pr = self.params;
-        if pr.midpoint() && m.clock.last_dt > 0.0 && std::env::var("MLEMP_OLD_SPLIT").is_err() {
-            let ws = &mut self.ws;
-            impulse::half(
-                &m.grid,
-                &m.p,
-                m.clock.last_dt,
-                pr.rho,
-                pr.force,
-                &mut ws.u_pre,
-                &mut ws.v_pre,
-            );
-            impulse::give_back(&m.grid, &mut m.parts, &ws.u_pre, &ws.v_pre);
-        }
+    fn transfer_to_grid(&mut self, m: &Model) -> Option<p2g::P2gInfo> {
         self.ws.u_p2g.copy_from_slice(&m.u);
         self.ws.v_p2g.copy_from_slice(&m.v);
         self.p2g
@@ -334,15 +309,15 @@ impl Stepper {
     /// Incremental pressure correction: the predictor carries the last pressure gradient, so a
     /// steady state satisfies nu lap u = grad p / rho for any dt (without it the backward-Euler
     /// splitting error dt nu lap grad p at the walls flattened the open Poiseuille profile by
-    /// 2.9% at Re 12.5, CFL 1). (Under the midpoint split the particles' carried half impulse
-    /// was given back before P2G.)
+    /// 2.9% at Re 12.5, CFL 1). Under the midpoint split the particles carry half of the
+    /// previous step's impulse, dt_old (f - grad p / rho) / 2: it is taken off first.
     fn viscous_grid(&mut self, m: &Model, dt: f64, step_no: u64) -> Result<(), StepError> {
         let pr = self.params;
         let incremental = self.incremental();
         let ws = &mut self.ws;
         ws.u_pre.copy_from_slice(&ws.u_p2g);
         ws.v_pre.copy_from_slice(&ws.v_p2g);
-        if pr.midpoint() && std::env::var("MLEMP_OLD_SPLIT").is_ok() {
+        if pr.midpoint() && m.clock.last_dt > 0.0 {
             impulse::add_old(
                 &m.grid,
                 &m.p,

@@ -114,12 +114,16 @@ pub struct TaylorGreen {
 
 /// The shipped case `cases/taylor-green-re100.json` on n^2: periodic unit box,
 /// u = sin(2 pi x) cos(2 pi y), v = -cos(2 pi x) sin(2 pi y), nu = 0.01 (Re = U L / nu = 100),
-/// to t = 1, with the case's schemes (`plain_flip = false`) or the plain FLIP 0.95 transfer
-/// with the `end` split, and the `overrides` (`path=value`).
+/// to t = 1 (the overrides may change nu and t_end), with the case's schemes
+/// (`plain_flip = false`) or the plain FLIP 0.95 transfer with the `end` split, and the
+/// `overrides` (`path=value`).
 pub fn periodic_taylor_green(n: usize, plain_flip: bool, overrides: &[&str]) -> TaylorGreen {
     let mut s = case("taylor-green-re100", overrides);
     let nu = s.nu();
-    assert_eq!((nu, s.stop.t_end), (0.01, 1.0));
+    if overrides.is_empty() {
+        assert_eq!((nu, s.stop.t_end), (0.01, 1.0));
+    }
+    let t_end = s.stop.t_end;
     assert!(s.boundaries.periodic_x() && s.boundaries.periodic_y());
     assert_eq!(
         s.initial.vortex,
@@ -137,7 +141,7 @@ pub fn periodic_taylor_green(n: usize, plain_flip: bool, overrides: &[&str]) -> 
     }
     let mut sim = Simulation::new(&s).expect("setup");
     let (mut ts, mut ls) = (Vec::new(), Vec::new());
-    while sim.clock().time < 1.0 - 1e-12 {
+    while sim.clock().time < t_end - 1e-12 {
         let d = sim.advance().expect("step");
         ts.push(d.t);
         ls.push(d.kinetic_energy.ln());
