@@ -55,6 +55,7 @@ fn projection_with_a_circle_is_divergence_free_to_round_off() {
             &[
                 &format!("grid.nx={}", 22 * per_d),
                 &format!("grid.ny={}", 41 * per_d / 10),
+                "solids_method=\"staircase\"",
             ],
         ))
         .expect("grid");
@@ -147,6 +148,7 @@ fn step_cost_against_the_staircase() {
             &[
                 &format!("grid.nx={}", 22 * per_d),
                 &format!("grid.ny={}", 41 * per_d / 10),
+                "solids_method=\"staircase\"",
             ],
         );
         let (c, s) = (
