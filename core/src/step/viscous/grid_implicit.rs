@@ -385,6 +385,62 @@ mod tests {
         assert_eq!(ladder(2.0, 1.0), 1.0);
     }
 
+    /// One step of a discrete eigenmode of the periodic 5-point Laplacian,
+    /// `u = sin(2 pi y)` on the u faces (eigenvalue `lambda = -(2 - 2 cos(2 pi dy)) / dy^2`),
+    /// is the mode times the theta method's amplification factor
+    /// `(1 + (1 - theta) x) / (1 - theta x)`, `x = dt nu lambda`: backward Euler `1 / (1 - x)`,
+    /// Crank-Nicolson `(1 + x/2) / (1 - x/2)`, to round-off.
+    #[test]
+    fn an_eigenmode_is_amplified_by_the_theta_factor() {
+        let mut s = Scene::default();
+        s.grid.nx = 4;
+        s.grid.ny = 16;
+        for side in [&mut s.boundaries.left, &mut s.boundaries.right] {
+            *side = Boundary::Periodic;
+        }
+        for side in [&mut s.boundaries.bottom, &mut s.boundaries.top] {
+            *side = Boundary::Periodic;
+        }
+        let g = MacGrid::from_scene(&s).unwrap();
+        let k = 2.0 * std::f64::consts::PI;
+        let u: Vec<f64> = (0..g.n_u())
+            .map(|f| (k * ((f / g.nux) as f64 + 0.5) * g.dy).sin())
+            .collect();
+        let v = vec![0.0; g.n_v()];
+        let lambda = -(2.0 - 2.0 * (k * g.dy).cos()) / (g.dy * g.dy);
+        let (nu, dt) = (0.01, 0.37);
+        let x = dt * nu * lambda;
+        for (theta, factor) in [
+            (Theta::BackwardEuler, 1.0 / (1.0 - x)),
+            (Theta::CrankNicolson, (1.0 + 0.5 * x) / (1.0 - 0.5 * x)),
+        ] {
+            let mut iv = ImplicitViscous::new(&g);
+            let (mut ou, mut ov) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+            let io = crate::step::viscous::GridInput {
+                u: &u,
+                v: &v,
+                base_u: &u,
+                base_v: &v,
+                out_u: &mut ou,
+                out_v: &mut ov,
+                nu,
+                force: [0.0; 2],
+                dt,
+            };
+            iv.theta_step(theta, io).unwrap();
+            for (f, (a, b)) in ou.iter().zip(&u).enumerate() {
+                if g.u_active(f) {
+                    assert!(
+                        (a - factor * b).abs() < 1e-13,
+                        "{theta:?} face {f}: {a} {}",
+                        factor * b
+                    );
+                }
+            }
+            assert!(ov.iter().all(|q| q.abs() < 1e-14));
+        }
+    }
+
     #[test]
     fn couette_steady_profile_is_a_fixed_point() {
         // linear u = U y / H satisfies lap u = 0 with the mirror ghosts: unchanged by the solve
