@@ -91,28 +91,12 @@ impl Drop for TestDb {
 }
 
 /// The `mlemp-server` binary beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
-/// (for a target directory that other builds share).
+/// ([`crate::scenes::binary`]).
 ///
 /// # Panics
 /// It is not built.
 pub fn server_binary() -> PathBuf {
-    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
-        Some(d) => PathBuf::from(d),
-        None => {
-            let exe = std::env::current_exe().expect("test executable");
-            exe.parent()
-                .and_then(|deps| deps.parent())
-                .expect("target/<profile>")
-                .to_path_buf()
-        }
-    };
-    let bin = dir.join(format!("mlemp-server{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.is_file(),
-        "{} not built: run `cargo build -p mlemp-server` first",
-        bin.display()
-    );
-    bin
+    crate::scenes::binary("mlemp-server")
 }
 
 /// An `mlemp-server` process (API node or worker); killed (SIGKILL) when dropped.

@@ -34,3 +34,29 @@ pub fn diverging() -> Value {
     v["time"] = json!({ "dt": 0.5 });
     v
 }
+
+/// The workspace binary `name` beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
+/// (for a target directory that other builds share: its uplifted binaries may be another
+/// checkout's).
+///
+/// # Panics
+/// It is not built.
+pub fn binary(name: &str) -> std::path::PathBuf {
+    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
+        Some(d) => std::path::PathBuf::from(d),
+        None => {
+            let exe = std::env::current_exe().expect("test executable");
+            exe.parent()
+                .and_then(|deps| deps.parent())
+                .expect("target/<profile>")
+                .to_path_buf()
+        }
+    };
+    let bin = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        bin.is_file(),
+        "{} not built: run `cargo build -p {name}` first",
+        bin.display()
+    );
+    bin
+}

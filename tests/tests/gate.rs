@@ -39,26 +39,9 @@ const BAD_INFLOWS: &str = r#"{
     "stop": {"t_end": 1.0}
 }"#;
 
-/// The `mlemp-client` binary beside the test executable, or in `$MLEMP_TEST_BIN_DIR` when set
-/// (as [`mlemp_tests::postgres::server_binary`]: for a target directory other builds share).
+/// The `mlemp-client` binary ([`mlemp_tests::scenes::binary`]).
 fn client_binary() -> PathBuf {
-    let dir = match std::env::var_os("MLEMP_TEST_BIN_DIR") {
-        Some(d) => PathBuf::from(d),
-        None => {
-            let exe = std::env::current_exe().expect("test executable");
-            exe.parent()
-                .and_then(|deps| deps.parent())
-                .expect("target/<profile>")
-                .to_path_buf()
-        }
-    };
-    let bin = dir.join(format!("mlemp-client{}", std::env::consts::EXE_SUFFIX));
-    assert!(
-        bin.is_file(),
-        "{} not built: run `cargo build -p mlemp-client` first",
-        bin.display()
-    );
-    bin
+    mlemp_tests::scenes::binary("mlemp-client")
 }
 
 fn sorted(mut v: Vec<String>) -> Vec<String> {
