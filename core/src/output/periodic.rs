@@ -97,11 +97,31 @@ pub struct PeriodicMetrics {
 /// The periodic metrics of `h` with reference length `length` (L) and velocity `velocity`
 /// (L/T); `None` when the settled window holds no whole period, a sample is non-finite, or the
 /// lift does not oscillate (constant).
+///
+/// A last sample whose step is shorter than half the one before (the step cut to land on
+/// t_end) is left out: the projection's pressure carries the transfer's divergence over dt, so
+/// a short step spikes the forces (measured: DFG 2D-2 at 40 cells per D, a last step of
+/// 9.6e-6 against 1e-3, gave cd 197 and cl 52, and the midrange of that lift found no period).
 pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<PeriodicMetrics> {
-    let n = h.len();
+    let mut n = h.len();
     if n < 3 || h.cd.len() != n || h.cl.len() != n || h.delta_p.len() != n {
         return None;
     }
+    if h.t[n - 1] - h.t[n - 2] < 0.5 * (h.t[n - 2] - h.t[n - 3]) {
+        n -= 1;
+    }
+    let cut;
+    let h = if n < h.len() {
+        cut = ForceHistory {
+            t: h.t[..n].to_vec(),
+            cd: h.cd[..n].to_vec(),
+            cl: h.cl[..n].to_vec(),
+            delta_p: h.delta_p[..n].to_vec(),
+        };
+        &cut
+    } else {
+        h
+    };
     let (t_first, t_last) = (h.t[0], h.t[n - 1]);
     let start =
         h.t.partition_point(|&t| t < t_first + 0.5 * (t_last - t_first));
@@ -265,6 +285,25 @@ mod tests {
         // half a period after the lift maximum (w = pi/2) dp = p0 + q sin(3 pi / 2) = p0 - q
         assert!((m.delta_p - 2.38).abs() < 1e-3, "{}", m.delta_p);
         assert!(m.cl_max_drift.abs() < 1e-4, "{}", m.cl_max_drift);
+    }
+
+    /// A last step cut short to land on t_end with a force spike (as measured: cd 197, cl 52
+    /// after a step of 1e-2 of the one before) is left out: the metrics are those without it.
+    #[test]
+    fn a_short_last_step_with_a_spike_is_left_out() {
+        let f = 3.018;
+        let dt = 1.0 / (30.0 * f);
+        let h = synthetic(f, dt, 8.0);
+        let clean = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        let mut spiked = h.clone();
+        let t = spiked.t[spiked.len() - 1] + 0.01 * dt;
+        spiked.push(t, 197.0, 52.0, 40.0);
+        assert_eq!(periodic_metrics(&spiked, 0.1, 1.0), Some(clean));
+        // a last step of ordinary length is kept (the spike then spoils the midrange: no period)
+        let mut kept = h.clone();
+        let t = kept.t[kept.len() - 1] + 0.6 * dt;
+        kept.push(t, 197.0, 52.0, 40.0);
+        assert_eq!(periodic_metrics(&kept, 0.1, 1.0), None);
     }
 
     #[test]
