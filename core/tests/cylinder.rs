@@ -106,3 +106,21 @@ fn cut_20_per_d_numbers_are_pinned() {
     support::assert_pinned("cut end cl, 20 per D", cl, 0.01282, 0.1);
     support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11676, 0.01);
 }
+
+/// The cut-cell rows of `crank_nicolson` end to end: 10 cells per D, split `end`, t = 8.
+/// Measured (test profile, 5.9 s): cd 5.57954, delta_p 0.11737 (-0.13 %), cl -0.00078 (noise
+/// level at this grid); backward Euler on the same run: 5.55904, 0.11802 (row above). At 20
+/// per D Crank-Nicolson gave cd 5.53229 (-0.85 %), cl 0.01354 (+27.5 %), delta_p 0.11569
+/// (-1.56 %) against backward Euler's -1.02 %, +20.7 %, -0.65 %: no systematic gain on this
+/// steady case (the 10-per-D cd is close by chance). cd and delta_p pinned within 2 %.
+#[test]
+fn coarse_grid_cut_crank_nicolson_numbers_are_pinned() {
+    let mut s = scene_split(10, 8.0, "cut", "end");
+    s.schemes.viscous = mlemp_core::scene::ViscousScheme::CrankNicolson;
+    assert!(s.validate().is_empty(), "{:?}", s.validate());
+    let (cd, cl, dp, _, _) = run_scene(&s);
+    println!("cut end crank_nicolson: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
+    support::assert_pinned("cut crank_nicolson cd", cd, 5.57954, 0.02);
+    support::assert_pinned("cut crank_nicolson delta_p", dp, 0.11737, 0.02);
+    assert!(cl.is_finite() && cl.abs() < 0.05, "{cl}");
+}
