@@ -328,8 +328,11 @@ impl Stepper {
                 &mut ws.v_pre,
             );
         }
-        ws.u_base.copy_from_slice(&ws.u_pre);
-        ws.v_base.copy_from_slice(&ws.v_pre);
+        let explicit_share = self.viscous.reads_start_field();
+        if explicit_share {
+            ws.u_base.copy_from_slice(&ws.u_pre);
+            ws.v_base.copy_from_slice(&ws.v_pre);
+        }
         let at = self.viscous.old_impulse();
         if incremental && at == OldImpulse::Input {
             impulse::add_old(
@@ -345,8 +348,17 @@ impl Stepper {
         let io = GridInput {
             u: &ws.u_pre,
             v: &ws.v_pre,
-            base_u: &ws.u_base,
-            base_v: &ws.v_base,
+            // schemes without an explicit share never read it: the input stands in
+            base_u: if explicit_share {
+                &ws.u_base
+            } else {
+                &ws.u_pre
+            },
+            base_v: if explicit_share {
+                &ws.v_base
+            } else {
+                &ws.v_pre
+            },
             out_u: &mut ws.u_new,
             out_v: &mut ws.v_new,
             nu: pr.nu,

@@ -342,6 +342,10 @@ impl super::ViscousStep for Implicit {
         true
     }
 
+    fn reads_start_field(&self) -> bool {
+        self.theta != Theta::BackwardEuler
+    }
+
     fn old_impulse(&self) -> super::OldImpulse {
         super::OldImpulse::Input
     }

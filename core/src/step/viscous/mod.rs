@@ -64,6 +64,11 @@ pub trait ViscousStep: std::fmt::Debug + Send {
     fn incremental(&self) -> bool {
         false
     }
+    /// The grid phase reads `GridInput::base_u` / `base_v` (the field at the start of the
+    /// step: an explicit share of the operator). Default: false.
+    fn reads_start_field(&self) -> bool {
+        false
+    }
     /// Where the old pressure impulse enters when incremental.
     fn old_impulse(&self) -> OldImpulse {
         OldImpulse::Output
