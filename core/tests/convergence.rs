@@ -165,3 +165,73 @@ fn taylor_green_re10_crank_nicolson_is_second_order() {
             .all(|(c, b)| c.velocity_err < 0.05 * b.velocity_err)
     );
 }
+
+/// Where the first-order error of the Re 100 sequence lives (Crank-Nicolson, so the viscous
+/// step's own time error is out of the way). At a fixed grid the decay-rate error, taken at two
+/// small steps (CFL 0.125 and 0.0625), splits into a per-step transfer dissipation `B(h) / dt`
+/// (each P2G/G2P round trip smooths by O(h^2); halving dt doubles it) and a remainder `R(h)`
+/// that does not change with dt: `B = r(dt/2) - r(dt)` in units of the step at CFL 0.0625 and
+/// `R = 2 r(dt) - r(dt/2)`. Measured (dev profile, deterministic):
+///
+/// | grid, particles/cell | r at CFL 0.125 | r at CFL 0.0625 | B term | R |
+/// |---|---|---|---|---|
+/// | 32^2, 4 | 1.408e-2 | 3.579e-2 | 2.171e-2 | -7.63e-3 |
+/// | 64^2, 4 | 1.712e-3 | 7.668e-3 | 5.956e-3 | -4.24e-3 |
+/// | 32^2, 16 | 1.118e-2 | 2.591e-2 | 1.472e-2 | -3.54e-3 |
+///
+/// The transfer term falls as h^1.87 at a fixed CFL: it is not what keeps the sequence at order
+/// 1. The remainder is an under-damping of -0.76 % of the decay rate at 32^2 and -0.42 % at
+/// 64^2 (order 0.85 in h) that more particles per cell halve (-0.35 % with 16): a
+/// particle-sampling error, first order in h and independent of dt. Against it the time part at
+/// the sequence's CFL 0.5 is small, so no time scheme alone can show order 2 on this sequence
+/// (the issue's bar): the particle sampling would have to improve first (docs/schemes.md).
+#[test]
+fn taylor_green_re100_first_order_error_is_spatial_not_temporal() {
+    let cn = r#"schemes.viscous="crank_nicolson""#;
+    let rate = |n: usize, cfl: &str, extra: &[&str]| {
+        let mut ov = vec![cn, cfl];
+        ov.extend_from_slice(extra);
+        periodic_taylor_green(n, false, &ov).rate_err
+    };
+    let (c1, c2) = ("time.cfl=0.125", "time.cfl=0.0625");
+    let k16 = ["particles.per_cell=16"];
+    let runs = [
+        (
+            "32^2",
+            rate(32, c1, &[]),
+            rate(32, c2, &[]),
+            [1.408e-2, 3.579e-2],
+        ),
+        (
+            "64^2",
+            rate(64, c1, &[]),
+            rate(64, c2, &[]),
+            [1.712e-3, 7.668e-3],
+        ),
+        (
+            "32^2 16/cell",
+            rate(32, c1, &k16),
+            rate(32, c2, &k16),
+            [1.118e-2, 2.591e-2],
+        ),
+    ];
+    let mut split = Vec::new();
+    for (label, r1, r2, pins) in runs {
+        assert_pinned(&format!("{label} rate error CFL 0.125"), r1, pins[0], PIN);
+        assert_pinned(&format!("{label} rate error CFL 0.0625"), r2, pins[1], PIN);
+        let (b, r) = (r2 - r1, 2.0 * r1 - r2);
+        println!("{label}: transfer term {b:.3e}, remainder {r:.3e}");
+        split.push((b, r));
+    }
+    let [(b32, r32), (b64, r64), (b16, r16)] = split[..] else {
+        unreachable!()
+    };
+    // the transfer term is about second order in h at a fixed CFL
+    let pb = observed_order(b32, b64);
+    assert!((pb - 1.87).abs() <= ORDER_BAND, "transfer-term order {pb}");
+    // the remainder: an under-damping, first order in h, halved by 4x the particles
+    assert!(r32 < 0.0 && r64 < 0.0 && r16 < 0.0, "{r32} {r64} {r16}");
+    let pr = observed_order(r32, r64);
+    assert!((pr - 0.85).abs() <= ORDER_BAND, "remainder order {pr}");
+    assert!(r16 > 0.6 * r32 && b16 < 0.8 * b32, "16/cell: {b16} {r16}");
+}
