@@ -208,23 +208,26 @@ fn volume_run(method: SolidsMethod) -> (f64, f64, f64) {
     (lo, hi, vols[vols.len() - 1])
 }
 
-/// The bar is 3 %. **Not met, by either method.** Measured (min, max, last): staircase
-/// 0.9438, 1.0166, 0.9892; cut 0.8365, 1.0067, 0.8732. The loss is the particle management
-/// (the 2 k^2 cap removes particles where the flow converges, an empty cell gets one particle
-/// back), which the cut cells make worse next to the curved wall, where empty cells whose
-/// centre lies within h/4 of the surface are not reseeded. Tried: reseeding those at the one
-/// of their centre and quarter points farthest in the fluid raised the cut minimum to 0.8859
-/// (last 0.9345), still short of the bar, and moved the DFG 10-per-D cl from 0.0016 to
-/// -0.0101 (noise level); not kept, the DFG table was measured without it. Pinned (2 %), so
-/// a fix shows.
+/// The bar is 3 %: met by both methods. Measured (min, max, last): staircase 0.9947,
+/// 1.0166, 1.0032; cut 0.9886, 1.0067, 0.9944. Before the count-aware reseeding (an empty cell
+/// got one particle at its centre, and in `cut` mode none within h/4 of the surface) the loss
+/// to the 2 k^2 cap and the hit rule was not given back: staircase 0.9438 / 1.0166 / 0.9892,
+/// cut 0.8365 / 1.0067 / 0.8732. A full k x k lattice in every empty cell overshot instead
+/// (staircase max 1.137, cut 1.207): an empty cell now gets k x k while the count is short of
+/// the fluid area's, fewer (at least one) near it. Pinned (0.5 %) beside the bar.
 #[test]
-#[ignore = "14 s: particle volume over 10 flow-throughs (bar not met, pinned)"]
 fn particle_volume_over_10_flow_throughs_is_pinned() {
     let st = volume_run(SolidsMethod::Staircase);
     let cut = volume_run(SolidsMethod::Cut);
     println!("staircase {st:?} cut {cut:?}");
-    support::assert_pinned("staircase min volume", st.0, 0.9438, 0.02);
-    support::assert_pinned("staircase last volume", st.2, 0.9892, 0.02);
-    support::assert_pinned("cut min volume", cut.0, 0.8365, 0.02);
-    support::assert_pinned("cut last volume", cut.2, 0.8732, 0.02);
+    for (what, (lo, hi, _)) in [("staircase", st), ("cut", cut)] {
+        assert!(
+            lo > 0.97 && hi < 1.03,
+            "{what}: particle volume in [{lo}, {hi}]"
+        );
+    }
+    support::assert_pinned("staircase min volume", st.0, 0.9947, 0.005);
+    support::assert_pinned("staircase last volume", st.2, 1.0032, 0.005);
+    support::assert_pinned("cut min volume", cut.0, 0.9886, 0.005);
+    support::assert_pinned("cut last volume", cut.2, 0.9944, 0.005);
 }

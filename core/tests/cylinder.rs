@@ -77,15 +77,15 @@ fn coarse_grid_numbers_are_pinned() {
 }
 
 /// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits.
-/// Measured (this build, test profile, about 4-5 s each): `midpoint` (the case's default) cd
-/// 5.20598 (-6.7 %), cl 0.00159, delta_p 0.11724 (-0.24 %); `end` cd 5.55904 (-0.37 %), cl
-/// 0.00132, delta_p 0.11802 (+0.43 %). cd and delta_p pinned within 2 % (the size of the
-/// errors that matter), cl (far below its reference at this grid) within 30 %.
+/// Measured (this build, test profile, about 4-5 s each): `midpoint` cd 5.20000 (-6.8 %), cl
+/// 0.01306, delta_p 0.11699 (-0.45 %); `end` cd 5.55926 (-0.36 %), cl 0.00361, delta_p 0.11801
+/// (+0.42 %). cd and delta_p pinned within 2 % (the size of the errors that matter), cl (noise
+/// level at this grid: the count-aware reseeding moved it from 0.00159 / 0.00132) within 30 %.
 #[test]
 fn coarse_grid_cut_numbers_are_pinned() {
     for (split, cd_m, cl_m, dp_m) in [
-        ("midpoint", 5.20598, 0.00159, 0.11724),
-        ("end", 5.55904, 0.00132, 0.11802),
+        ("midpoint", 5.20000, 0.01306, 0.11699),
+        ("end", 5.55926, 0.00361, 0.11801),
     ] {
         let (cd, cl, dp, _, _) = run_scene(&scene_split(10, 8.0, "cut", split));
         println!("cut {split}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
@@ -95,16 +95,17 @@ fn coarse_grid_cut_numbers_are_pinned() {
     }
 }
 
-/// Cut cells, split `end`, 20 cells per D (about 40 s): measured cd 5.52269 (-1.02 %), cl
-/// 0.01282 (+20.7 %), delta_p 0.11676 (-0.65 %) (docs/cylinder.md). cd and delta_p pinned
+/// Cut cells, split `end`, 20 cells per D (about 40 s): measured cd 5.52130 (-1.04 %), cl
+/// 0.01258 (+18.4 %), delta_p 0.11666 (-0.74 %) (docs/cylinder.md had 5.52269, 0.01282,
+/// 0.11676 before the count-aware reseeding). cd and delta_p pinned
 /// within 1 %, cl within 10 %.
 #[test]
 #[ignore = "40 s: cut cells at 20 cells per D"]
 fn cut_20_per_d_numbers_are_pinned() {
     let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "end"));
-    support::assert_pinned("cut end cd, 20 per D", cd, 5.52269, 0.01);
-    support::assert_pinned("cut end cl, 20 per D", cl, 0.01282, 0.1);
-    support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11676, 0.01);
+    support::assert_pinned("cut end cd, 20 per D", cd, 5.52130, 0.01);
+    support::assert_pinned("cut end cl, 20 per D", cl, 0.01258, 0.1);
+    support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11666, 0.01);
 }
 
 /// The cut-cell rows of `crank_nicolson` end to end: 10 cells per D, split `end`, t = 8.

@@ -56,21 +56,21 @@ fn the_force_history_survives_a_checkpoint() {
     assert!(sim.checkpoint().history.is_none());
 }
 
-/// The shipped case at 10 cells per D (220 x 41, 2464 steps), staircase, default split: the
+/// The shipped case at 10 cells per D (220 x 41, 2473 steps), staircase, default split: the
 /// shedding metrics pinned to what was measured (docs/cylinder.md; release and test profile
 /// give the same numbers), tight enough that a 2x change of any error fails.
 #[test]
 fn coarse_2d2_numbers_are_pinned() {
     let (r, _) = support::run_recorded(&scene(10, 10.0));
     let m = &r.metrics;
-    assert_eq!(r.steps, 2464);
+    assert_eq!(r.steps, 2473);
     assert_eq!(m["periods"], 13.0);
-    support::assert_pinned("strouhal", m["strouhal"], 0.283709, 0.005);
-    support::assert_pinned("cd_max", m["cd_max"], 3.859846, 0.01);
-    support::assert_pinned("cd_min", m["cd_min"], 3.298189, 0.01);
-    support::assert_pinned("cl_max", m["cl_max"], 0.920871, 0.02);
-    support::assert_pinned("cl_min", m["cl_min"], -1.048907, 0.02);
-    support::assert_pinned("delta_p", m["delta_p"], 2.609429, 0.01);
+    support::assert_pinned("strouhal", m["strouhal"], 0.285050, 0.005);
+    support::assert_pinned("cd_max", m["cd_max"], 3.866396, 0.01);
+    support::assert_pinned("cd_min", m["cd_min"], 3.320021, 0.01);
+    support::assert_pinned("cl_max", m["cl_max"], 0.907765, 0.02);
+    support::assert_pinned("cl_min", m["cl_min"], -1.006392, 0.02);
+    support::assert_pinned("delta_p", m["delta_p"], 2.598384, 0.01);
     // the reference values come from the table, not from here
     let r2 = mlemp_core::reference::dfg::dfg_2d2();
     assert_eq!(Some(m["strouhal_ref"]), r2.strouhal.reference());

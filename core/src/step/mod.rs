@@ -111,6 +111,8 @@ pub struct Workspace {
     keep: Vec<bool>,
     /// Empty fluid cells found by particle management.
     empty: Vec<usize>,
+    /// The cell of each reseeded particle (ascending).
+    added: Vec<usize>,
     g2p: g2p::G2pPads,
     /// Pressure increment of the incremental projection.
     p_inc: Vec<f64>,
@@ -131,6 +133,7 @@ impl Workspace {
             v_base: vec![0.0; grid.n_v()],
             keep: Vec::new(),
             empty: Vec::with_capacity(grid.n_cells().min(1 << 12)),
+            added: Vec::with_capacity(4 * grid.n_cells().min(1 << 12)),
             g2p: Default::default(),
             p_inc: vec![0.0; grid.n_cells()],
         }
@@ -253,8 +256,14 @@ impl Stepper {
             u: &self.ws.u_pre,
             v: &self.ws.v_pre,
         });
-        let empty_cells =
-            manage::manage(m, &mut self.ws.keep, &mut self.ws.empty, pr.apic, carried);
+        let empty_cells = manage::manage(
+            m,
+            &mut self.ws.keep,
+            &mut self.ws.empty,
+            &mut self.ws.added,
+            pr.apic,
+            carried,
+        );
         let ms_particles = ms(t0);
 
         m.clock.time += dt;

@@ -27,12 +27,14 @@ fn particle_counts_and_disorder_extremes_recover() {
 #[test]
 fn particles_clustered_in_a_quarter_recover() {
     // 4 per cell seeded only in [0, 0.5]^2 of the 16^2 cavity (64 of 256 cells): the first step
-    // finds the other 192 cells empty and reseeds one particle in each; from then on the flow
-    // mixes them and reseeding keeps every cell occupied. Measured to t = 5 (160 steps): at most
-    // 8 empty cells (3.1 %) in a step after the first, 0.64 % on average over the last 50 steps
-    // (uniformly seeded run: at most 5, mean 0.3 %); particles 448 -> 756 (uniform run: 1024 ->
-    // 994); div_particle_max 2.39 / T at the end (uniform 2.26); energy 0.0286 (uniform 0.0261).
-    // The count recovers only slowly: reseeding restores >= 1 per cell, not 4 per cell.
+    // finds the other 192 cells empty and, the count being 768 short of the fluid area's, gives
+    // each its 2 x 2 lattice back; from then on the flow mixes them and reseeding keeps every
+    // cell occupied. Measured to t = 5 (160 steps): at most 3 empty cells in a step after the
+    // first, 0.14 % on average over the last 50 steps; particles 1024 -> 1049 (uniformly seeded
+    // run: 1024 -> 1044); div_particle_max 2.32 / T at the end (uniform 2.34); energy 0.0269
+    // (uniform 0.0270). Before the count-aware reseeding (one particle per empty cell) the
+    // clustered run ended with 756 particles and E 0.0286 against the uniform run's 994 and
+    // 0.0261.
     let n = 16;
     let cells = (n * n) as u64;
     let mut uniform = Simulation::new(&cavity(n, 5.0)).unwrap();
@@ -65,7 +67,9 @@ fn particles_clustered_in_a_quarter_recover() {
         d_uniform.kinetic_energy
     );
     assert_eq!(first.empty_cells, cells * 3 / 4);
-    assert_eq!(first.particles, 256 + cells * 3 / 4);
+    // the count is short of the fluid area's 4 per cell by 768 = 4 x 192: every empty cell
+    // gets its whole 2 x 2 lattice back at once
+    assert_eq!(first.particles, 256 + 4 * cells * 3 / 4);
     // empty-cell fraction after the first step: below 4 % every step, and below 1.5 % on average
     // over the last 50 steps (75 % at the first step)
     let tail = &track.empty[track.empty.len() - 50..];
