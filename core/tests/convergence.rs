@@ -179,8 +179,8 @@ fn taylor_green_re10_crank_nicolson_is_second_order() {
 /// | 64^2, 4 | 1.712e-3 | 7.668e-3 | 5.956e-3 | -4.24e-3 |
 /// | 32^2, 16 | 1.118e-2 | 2.591e-2 | 1.472e-2 | -3.54e-3 |
 ///
-/// The transfer term falls as h^1.87 at a fixed CFL: it is not what keeps the sequence at order
-/// 1. The remainder is an under-damping of -0.76 % of the decay rate at 32^2 and -0.42 % at
+/// The transfer term falls as h^1.87 at a fixed CFL: it is not what keeps the sequence at
+/// first order. The remainder is an under-damping of -0.76 % of the decay rate at 32^2 and -0.42 % at
 /// 64^2 (order 0.85 in h) that more particles per cell halve (-0.35 % with 16): a
 /// particle-sampling error, first order in h and independent of dt. Against it the time part at
 /// the sequence's CFL 0.5 is small, so no time scheme alone can show order 2 on this sequence
