@@ -1,7 +1,7 @@
 //! Zero viscosity and the Taylor–Green mode in a closed box: the energy never grows.
 
 use super::particle_energy;
-use mlemp_core::scene::{PressureSplit, TransferScheme, Vortex};
+use mlemp_core::scene::{Boundary, PressureSplit, TransferScheme, Vortex};
 use mlemp_core::{Scene, Simulation};
 
 fn taylor_green_box(n: usize, t_end: f64) -> Scene {
@@ -94,4 +94,37 @@ fn pure_flip_gains_at_most_a_little_particle_energy_in_the_inviscid_box() {
     println!("flip 1, 16^2: particle energy gain {gain:.3e}");
     assert!(gain < 1e-3, "particle energy gain {gain:e}");
     assert!(grid.iter().all(|&e| e <= grid[0] * (1.0 + 1e-12)));
+}
+
+#[test]
+fn inviscid_box_with_slip_walls_stays_bounded_to_t_20() {
+    // With slip walls the mode above is an exact steady Euler solution with the boundary
+    // condition an inviscid flow can satisfy (no-slip walls at nu = 0 ask for a vortex sheet at
+    // the wall; there the default schemes grow the energy after t ~ 4 and are stopped as
+    // `diverged` or reach E/E0 5.4 by t = 20 at 32^2, docs/schemes.md). Measured at 32^2,
+    // default schemes, to t = 20 (1517 steps): E/E0 1.0038 at t = 2, 1.0081 at t = 4,
+    // 1.0420 at t = 20: a steady gain of about 0.21 % per unit time, the same under-damping as
+    // the periodic Taylor-Green decay-rate error (core/tests/convergence.rs), and no blow-up.
+    // The gain is pinned (10 %) so that a 2x change fails.
+    let mut s = taylor_green_box(32, 20.0);
+    for b in [
+        &mut s.boundaries.left,
+        &mut s.boundaries.right,
+        &mut s.boundaries.bottom,
+        &mut s.boundaries.top,
+    ] {
+        *b = Boundary::Slip;
+    }
+    let (grid, _) = energies(&s);
+    let e0 = 0.25;
+    let last = grid.last().copied().expect("steps");
+    let lo = grid.iter().cloned().fold(f64::INFINITY, f64::min);
+    println!(
+        "slip box 32^2: {} steps, E/E0 min {:.4} last {:.4}",
+        grid.len(),
+        lo / e0,
+        last / e0
+    );
+    assert!(lo / e0 > 0.99, "min E/E0 {}", lo / e0);
+    crate::support::assert_pinned("slip box gain to t = 20", last / e0 - 1.0, 0.0420, 0.1);
 }
