@@ -3,9 +3,8 @@
 //! empty fluid cell reseeded on a lattice (`cut` mode: the points in the fluid) at the grid
 //! velocity, k x k while the particle volume `N l0^2` is short of the fluid area (one particle
 //! at least), so the volume the cap and the hit rule lose comes back where the flow diverges;
-//! then
-//! the cell list is rebuilt (one sort, then the removals and the reseeded particles in a single
-//! gather).
+//! then the cell list is rebuilt (one sort, then the removals and the reseeded particles in a
+//! single gather).
 
 use super::g2p::FacePair;
 use crate::grid::Ghost;
@@ -55,15 +54,15 @@ pub fn manage(
     // than one particle per empty cell
     added.clear();
     let k = m.k;
-    let kept = keep.iter().filter(|k| **k).count();
-    let target = (g.fluid_area() / m.particle_area()).round() as usize;
-    let budget = target.saturating_sub(kept);
-    let per_cell = if empty.is_empty() {
-        0
+    // the count budget is only needed (and only computed: O(cells)) when a cell is empty
+    let s = if empty.is_empty() {
+        k
     } else {
-        (budget / empty.len()).clamp(1, k * k)
+        let kept = keep.iter().filter(|k| **k).count();
+        let target = (g.fluid_area() / m.particle_area()).round() as usize;
+        let per_cell = (target.saturating_sub(kept) / empty.len()).clamp(1, k * k);
+        (1..=k).rev().find(|s| s * s <= per_cell).unwrap_or(1)
     };
-    let s = (1..=k).rev().find(|s| s * s <= per_cell).unwrap_or(1);
     let (lx, ly) = (g.dx / s as f64, g.dy / s as f64);
     let mut reseeded = 0;
     for &c in empty.iter() {
