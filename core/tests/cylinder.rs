@@ -36,11 +36,24 @@ fn run_method(per_d: usize, t_end: f64, method: &str) -> (f64, f64, f64, u64, f6
 }
 
 fn run_scene(s: &mlemp_core::Scene) -> (f64, f64, f64, u64, f64) {
+    run_scene_last(s).0
+}
+
+/// [`run_scene`], and the (dt, cd) of the last two records.
+#[allow(clippy::type_complexity)]
+fn run_scene_last(s: &mlemp_core::Scene) -> ((f64, f64, f64, u64, f64), [(f64, f64); 2]) {
     let t0 = Instant::now();
-    let (r, _) = support::run_recorded(s);
+    let (r, rec) = support::run_recorded(s);
     let secs = t0.elapsed().as_secs_f64();
     let m = &r.metrics;
-    (m["cd"], m["cl"], m["delta_p"], r.steps, secs)
+    let last = |d: &mlemp_core::output::diagnostics::Diagnostics| {
+        (d.dt, d.cd.expect("the case names output.forces"))
+    };
+    let n = rec.len();
+    (
+        (m["cd"], m["cl"], m["delta_p"], r.steps, secs),
+        [last(&rec[n - 2]), last(&rec[n - 1])],
+    )
 }
 
 #[test]
@@ -76,19 +89,35 @@ fn coarse_grid_numbers_are_pinned() {
     support::assert_pinned("delta_p, 10 per D", dp, 0.11804, 0.15);
 }
 
+/// How far the last record's cd may lie from the one before (relative). Measured with the
+/// remainder split in two (`step::dt::land_on`): +0.61 % (`midpoint`, last dt 0.86 of the one
+/// before), +0.18 % (`end`); with the last step cut to land on t = 8 (dt 1e-4 to 1e-2 of the
+/// regular one) it was +9 % and +2.6 %.
+const LAST_CD: f64 = 0.02;
+
 /// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits.
-/// Measured (this build, test profile, about 4-5 s each): `midpoint` cd 5.20000 (-6.8 %), cl
-/// 0.01306, delta_p 0.11699 (-0.45 %); `end` cd 5.55926 (-0.36 %), cl 0.00361, delta_p 0.11801
-/// (+0.42 %). cd and delta_p pinned within 2 % (the size of the errors that matter), cl (noise
+/// Measured (this build, test profile, about 5-10 s each): `midpoint` cd 5.19689 (-6.9 %), cl
+/// 0.01315, delta_p 0.11686 (-0.56 %); `end` cd 5.55783 (-0.39 %), cl 0.00359, delta_p 0.11797
+/// (+0.38 %) (5.20000 / 5.55926 before the run's last step was split: the window mean holds
+/// it). cd and delta_p pinned within 2 % (the size of the errors that matter), cl (noise
 /// level at this grid: the count-aware reseeding moved it from 0.00159 / 0.00132) within 30 %.
+/// The `midpoint` deficit is mostly not the split's: halving dt moves the two splits towards
+/// each other (docs/cylinder.md, "The cut-cell drag and dt").
 #[test]
 fn coarse_grid_cut_numbers_are_pinned() {
     for (split, cd_m, cl_m, dp_m) in [
-        ("midpoint", 5.20000, 0.01306, 0.11699),
-        ("end", 5.55926, 0.00361, 0.11801),
+        ("midpoint", 5.19689, 0.01315, 0.11686),
+        ("end", 5.55783, 0.00359, 0.11797),
     ] {
-        let (cd, cl, dp, _, _) = run_scene(&scene_split(10, 8.0, "cut", split));
-        println!("cut {split}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
+        let ((cd, cl, dp, _, _), [(dt0, cd0), (dt1, cd1)]) =
+            run_scene_last(&scene_split(10, 8.0, "cut", split));
+        println!(
+            "cut {split}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}; last two steps dt {dt0:.3e} \
+             {dt1:.3e}, cd {cd0:.5} {cd1:.5}"
+        );
+        // the run lands on t_end without a sliver of a last step (step::dt::land_on)
+        assert!(dt1 >= 0.5 * dt0, "last step {dt1} after {dt0}");
+        support::assert_pinned(&format!("cut {split} last step's cd"), cd1, cd0, LAST_CD);
         support::assert_pinned(&format!("cut {split} cd"), cd, cd_m, 0.02);
         support::assert_pinned(&format!("cut {split} cl"), cl, cl_m, 0.3);
         support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.02);

@@ -49,18 +49,24 @@ fn drag_error_of(scene: &Scene) -> f64 {
     (last.drag.expect("drag") - total) / total
 }
 
-/// Measured (this build): -3.84 % at 16 fluid rows, -6.05 % at 32: the error does NOT fall
-/// with h. The face integral itself is exact for the discrete profile (unit tests in
-/// `output/forces.rs`); the deficit is the grid velocity next to the solid rows, which sits
-/// below the exact parabola's. Diagnosed in
+/// Measured (this build): -2.43 % at 16 fluid rows, -1.26 % at 32: first order in h (the
+/// record of a regular step before the last pair: -2.40 %, -1.18 %). Until session 10 the run
+/// ended with a step cut to land on t = 1 (dt 1e-4 of the regular one), and that record read
+/// -3.84 % and -6.05 %, which looked like an error that does not fall with h; the last step is
+/// now at least half the regular one (`step::dt::land_on`). The face integral itself is exact
+/// for the discrete profile (unit tests in `output/forces.rs`); the deficit is the grid velocity
+/// next to the solid rows, which sits below the exact parabola's. Diagnosed in
 /// [`the_deficit_is_the_midpoint_split_at_the_solid_images`]. Pinned so that a change either
 /// way is seen.
 #[test]
 fn wall_drag_error_against_the_body_force_is_pinned() {
     let (e16, e32) = (drag_error(16), drag_error(32));
     println!("drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
-    support::assert_pinned("drag error, 16 rows", e16, -0.0384, 0.15);
-    support::assert_pinned("drag error, 32 rows", e32, -0.0605, 0.15);
+    support::assert_pinned("drag error, 16 rows", e16, -2.4293e-2, 0.15);
+    support::assert_pinned("drag error, 32 rows", e32, -1.2566e-2, 0.15);
+    // first order: a 2x regression of either grid's error fails the pins above
+    let order = support::observed_order(e16.abs(), e32.abs());
+    assert!((order - 0.95).abs() < 0.2, "order {order}");
 }
 
 /// The deficit is the `midpoint` pressure split (the default): the particles carry half the

@@ -58,12 +58,15 @@ fn poiseuille_startup_matches_the_series() {
     // nu = 0.1, H = 1: nu t / H^2 = 0.05, 0.2 and 1.5.
     // Steady: the mirror-ghost wall makes the discrete steady solution the exact one plus
     // f h^2 / (8 nu), i.e. an error of (h/H)^2 = 0.25% of u_max at ny = 20 for *any* 2nd-order
-    // MAC solver with this wall treatment; the bar is that floor plus 0.1%.
+    // MAC solver with this wall treatment; the bar is that floor plus 0.1%. Measured at t = 15:
+    // 6.25e-4 since the run ends with two equal steps (1.83e-3 when its last step was cut to a
+    // sliver to land on t_end: that step's record, not the steady state), a quarter of that
+    // estimate, which the bar keeps as an upper bound.
     let floor = (1.0f64 / 20.0).powi(2);
     for (t, bar, measured) in [
         (0.5, 0.01, 3.26e-3),
         (2.0, 0.01, 2.84e-3),
-        (15.0, floor + 0.001, 1.83e-3),
+        (15.0, floor + 0.001, 6.25e-4),
     ] {
         check(
             &format!("poiseuille t = {t}"),
@@ -131,7 +134,7 @@ fn half_poiseuille_under_a_slip_wall_matches_the_series() {
     for (t, bar, measured) in [
         (0.5, 0.01, 3.26e-3),
         (2.0, 0.01, 2.84e-3),
-        (15.0, floor + 0.001, 1.83e-3),
+        (15.0, floor + 0.001, 6.25e-4),
     ] {
         let t_end = format!("stop.t_end={t}");
         let mut o: Vec<&str> = SHORT_CHANNEL.to_vec();

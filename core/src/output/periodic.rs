@@ -98,8 +98,9 @@ pub struct PeriodicMetrics {
 /// (L/T); `None` when the settled window holds no whole period, a sample is non-finite, or the
 /// lift does not oscillate (constant).
 ///
-/// A last sample whose step is shorter than half the one before (the step cut to land on
-/// t_end) is left out: the projection's pressure carries the transfer's divergence over dt, so
+/// A last sample whose step is shorter than half the one before is left out (the step control
+/// no longer cuts the last step to a sliver, `step::dt::land_on`; a fixed or falling dt still
+/// can): the projection's pressure carries the transfer's divergence over dt, so
 /// a short step spikes the forces (measured: DFG 2D-2 at 40 cells per D, a last step of
 /// 9.6e-6 against 1e-3, gave cd 197 and cl 52, and the midrange of that lift found no period).
 pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<PeriodicMetrics> {

@@ -1,10 +1,26 @@
 //! The step size: fixed, or adaptive `min(cfl h / |u|max, 0.5 x the viscous scheme's limit)`
-//! (rounded by the scheme, e.g. onto the implicit ladder), never past t_end.
+//! (rounded by the scheme, e.g. onto the implicit ladder), never past t_end: the run lands on
+//! t_end without a sliver of a last step ([`land_on`]).
 
 use super::Stepper;
 use crate::model::Model;
 use crate::scene::Side;
 use rayon::prelude::*;
+
+/// The step that lands on t_end, `left` (T) before it, given the regular step `dt`: `dt` while
+/// `left >= 2 dt`, then the remainder in two equal steps (each in `[dt / 2, dt)`), or the
+/// remainder itself when `left <= dt`. So the last step is never a sliver: the projection's
+/// pressure carries the transfers' divergence over dt, and a step cut to 1e-5 of the regular one
+/// made the forces of its record spike (cd 197 at the end of a DFG 2D-2 run).
+pub fn land_on(dt: f64, left: f64) -> f64 {
+    if left <= dt {
+        left
+    } else if left < 2.0 * dt {
+        0.5 * left
+    } else {
+        dt
+    }
+}
 
 /// Largest particle speed |u_p|, L/T.
 pub fn max_particle_speed(m: &Model) -> f64 {
@@ -41,9 +57,9 @@ impl Stepper {
                     .round_dt(dt, pr.time.cfl * m.grid.h() / pr.u_ref)
             }
         };
-        // never past t_end (steps requested beyond it keep the regular size)
+        // steps requested beyond t_end keep the regular size
         if left > 1e-12 * pr.t_end {
-            dt.min(left)
+            land_on(dt, left)
         } else {
             dt
         }
@@ -52,5 +68,43 @@ impl Stepper {
     /// Largest stable step of the viscous scheme in use, T.
     pub fn viscous_limit(&self, m: &Model) -> f64 {
         self.viscous.stable_dt(&m.grid, self.params.nu)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::land_on;
+
+    /// Regular steps, then the remainder halved; never a step below dt / 2 unless the whole
+    /// run is shorter.
+    #[test]
+    fn the_last_steps_split_a_remainder_instead_of_leaving_a_sliver() {
+        let dt = 0.1;
+        // 1.000001 regular steps left: two steps of about dt / 2, not dt and 1e-6 dt
+        let (mut t, t_end) = (0.0, 1.000001 * dt);
+        let mut steps = Vec::new();
+        while t_end - t > 1e-12 * t_end {
+            let s = land_on(dt, t_end - t);
+            steps.push(s);
+            t += s;
+        }
+        assert_eq!(steps.len(), 2, "{steps:?}");
+        assert!(steps.iter().all(|&s| s > 0.49 * dt && s < dt), "{steps:?}");
+        assert!((t - t_end).abs() <= 1e-15, "t {t}");
+        // a longer run: regular steps, then the split pair
+        let (mut t, t_end) = (0.0, 10.3 * dt);
+        let mut steps = Vec::new();
+        while t_end - t > 1e-12 * t_end {
+            let s = land_on(dt, t_end - t);
+            steps.push(s);
+            t += s;
+        }
+        assert_eq!(steps.len(), 11, "{steps:?}");
+        assert!(steps[..9].iter().all(|&s| s == dt), "{steps:?}");
+        assert!((steps[9] - 0.65 * dt).abs() < 1e-12 && (steps[10] - 0.65 * dt).abs() < 1e-12);
+        // a whole run shorter than one step: one step of its length
+        assert_eq!(land_on(dt, 0.3 * dt), 0.3 * dt);
+        // exactly two steps left: two regular steps
+        assert_eq!(land_on(dt, 2.0 * dt), dt);
     }
 }
