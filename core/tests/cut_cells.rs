@@ -70,6 +70,149 @@ fn projection_with_a_circle_is_divergence_free_to_round_off() {
     }
 }
 
+/// The centre and radius of the circle of [`manufactured_projection`], in the unit box.
+const MC: [f64; 2] = [0.5, 0.5];
+const MR: f64 = 0.2;
+
+/// A manufactured projection at a circle: `u* = u_e + grad_h q` with `u_e = curl psi`, `psi =
+/// sin(pi x) sin(pi y) (|x - c|^2 - R^2)` (divergence-free, no flux through the box or the
+/// circle), `q = sin(2 x) cos(1.5 y + 0.3) + x y`. The exact projection returns `p = q` (dt =
+/// rho = 1) and `u_e`. Returns (max |p - q| over the fluid cells within 2 h of the surface,
+/// the same farther than 0.1 out, max |u - u_e| over the active faces whose centre lies in the
+/// fluid), the mean of `p - q` taken out.
+fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64) {
+    use std::f64::consts::PI;
+    // grad psi
+    let gpsi = |x: f64, y: f64| {
+        let q = (x - MC[0]).powi(2) + (y - MC[1]).powi(2) - MR * MR;
+        let (sx, cx, sy, cy) = (
+            (PI * x).sin(),
+            (PI * x).cos(),
+            (PI * y).sin(),
+            (PI * y).cos(),
+        );
+        [
+            PI * cx * sy * q + sx * sy * 2.0 * (x - MC[0]),
+            PI * sx * cy * q + sx * sy * 2.0 * (y - MC[1]),
+        ]
+    };
+    let q = |x: f64, y: f64| (2.0 * x).sin() * (1.5 * y + 0.3).cos() + x * y;
+    let mut s = mlemp_core::Scene::default();
+    s.grid.nx = n;
+    s.grid.ny = n;
+    s.solids_method = method;
+    s.solids = vec![Solid::new(Shape::Circle(Circle {
+        centre: MC,
+        radius: MR,
+    }))];
+    let g = MacGrid::from_scene(&s).expect("grid");
+    let h = g.dx;
+    let dist = |x: f64, y: f64| (x - MC[0]).hypot(y - MC[1]) - MR;
+    let mut u = vec![0.0; g.n_u()];
+    let mut v = vec![0.0; g.n_v()];
+    let mut ue = vec![0.0; g.n_u()];
+    let mut ve = vec![0.0; g.n_v()];
+    for j in 0..g.ny {
+        for i in 0..g.nux {
+            let (x, y, k) = (i as f64 * h, (j as f64 + 0.5) * h, j * g.nux + i);
+            ue[k] = gpsi(x, y)[1];
+            let gq = (q(x + 0.5 * h, y) - q(x - 0.5 * h, y)) / h;
+            u[k] = ue[k] + gq;
+        }
+    }
+    for j in 0..g.nvy {
+        for i in 0..g.nx {
+            let (x, y, k) = ((i as f64 + 0.5) * h, j as f64 * h, j * g.nx + i);
+            ve[k] = -gpsi(x, y)[0];
+            let gq = (q(x, y + 0.5 * h) - q(x, y - 0.5 * h)) / h;
+            v[k] = ve[k] + gq;
+        }
+    }
+    g.apply_fixed(&mut u, &mut v);
+    g.fill_ghosts(&mut u, &mut v, Ghost::Mirror);
+    let mut ps = PressureSolver::new(&g).expect("factorises");
+    let mut p = vec![0.0; g.n_cells()];
+    ps.project(&g, &mut u, &mut v, &mut p, 1.0, 1.0);
+    let cells: Vec<(f64, f64)> = (0..g.n_cells())
+        .filter(|&c| !g.solid[c])
+        .filter_map(|c| {
+            let (x, y) = (((c % g.nx) as f64 + 0.5) * h, ((c / g.nx) as f64 + 0.5) * h);
+            (dist(x, y) > 0.0).then(|| (p[c] - q(x, y), dist(x, y)))
+        })
+        .collect();
+    let mean = cells.iter().map(|c| c.0).sum::<f64>() / cells.len() as f64;
+    let near = cells
+        .iter()
+        .filter(|c| c.1 < 2.0 * h)
+        .fold(0.0f64, |m, c| m.max((c.0 - mean).abs()));
+    let far = cells
+        .iter()
+        .filter(|c| c.1 > 0.1)
+        .fold(0.0f64, |m, c| m.max((c.0 - mean).abs()));
+    let mut verr = 0.0f64;
+    for (k, (a, b)) in u.iter().zip(&ue).enumerate() {
+        let (x, y) = ((k % g.nux) as f64 * h, ((k / g.nux) as f64 + 0.5) * h);
+        if g.u_active(k) && dist(x, y) > 0.0 {
+            verr = verr.max((a - b).abs());
+        }
+    }
+    for (k, (a, b)) in v.iter().zip(&ve).enumerate() {
+        let (x, y) = (((k % g.nx) as f64 + 0.5) * h, (k / g.nx) as f64 * h);
+        if g.v_active(k) && dist(x, y) > 0.0 {
+            verr = verr.max((a - b).abs());
+        }
+    }
+    (near, far, verr)
+}
+
+/// The weighted projection is second order at a curved wall: the pressure next to it and the
+/// projected velocity (so the cut cells' first-order drag error on DFG 2D-1, docs/cylinder.md,
+/// is not the projection's). Measured (cut; n = 32, 64, 128, 256): pressure within 2 h of the
+/// circle 3.988e-5, 1.422e-5, 2.730e-6, 8.435e-7 (orders 1.49, 2.38, 1.69: 1.85 over the
+/// range), farther out 6.396e-6 ... 9.057e-8 (order 2.05); the staircase on the same field
+/// 3.621e-3, 1.603e-3, 1.749e-3, 5.234e-4 next to its blocks (order 0.58 over the range).
+/// The projected velocity converges more slowly: max |u - u_e| 2.360e-3, 3.095e-3, 5.500e-4,
+/// 6.736e-4 (about order 0.6; the maximum sits on a u-face within 0.1 h of the circle, fluid
+/// fraction 0.5-0.8), against 0.10-0.15 for the staircase (its blocks' faces cut the exact
+/// streamlines). Pinned 15 %.
+#[test]
+fn the_cut_projection_is_second_order_at_a_circle() {
+    let ns = [32, 64, 128, 256];
+    let cut: Vec<(f64, f64, f64)> = ns
+        .iter()
+        .map(|&n| manufactured_projection(n, SolidsMethod::Cut))
+        .collect();
+    let stair: Vec<(f64, f64, f64)> = ns
+        .iter()
+        .map(|&n| manufactured_projection(n, SolidsMethod::Staircase))
+        .collect();
+    for ((n, c), s) in ns.iter().zip(&cut).zip(&stair) {
+        println!(
+            "n {n}: cut p near {:.3e} far {:.3e} u {:.3e}; staircase p near {:.3e} far {:.3e} \
+             u {:.3e}",
+            c.0, c.1, c.2, s.0, s.1, s.2
+        );
+    }
+    for (c, (m, mu)) in cut.iter().zip([
+        (3.988e-5, 2.360e-3),
+        (1.422e-5, 3.095e-3),
+        (2.730e-6, 5.500e-4),
+        (8.435e-7, 6.736e-4),
+    ]) {
+        support::assert_pinned("cut pressure near the circle", c.0, m, 0.15);
+        support::assert_pinned("cut projected velocity", c.2, mu, 0.15);
+    }
+    let order =
+        |e: &[(f64, f64, f64)], f: fn(&(f64, f64, f64)) -> f64| (f(&e[0]) / f(&e[3])).log2() / 3.0;
+    let (near, far) = (order(&cut, |c| c.0), order(&cut, |c| c.1));
+    println!(
+        "cut orders: near {near:.2}, far {far:.2}; staircase near {:.2}",
+        order(&stair, |c| c.0)
+    );
+    assert!(near > 1.7 && far > 1.9, "orders {near} {far}");
+    assert!(order(&stair, |c| c.0) < 1.0);
+}
+
 /// A circle whose surface passes 1e-12 h outside a grid node: the faces at that node keep
 /// fluid fractions of about 1e-12, which the projection takes as weights without a
 /// threshold. The matrix factorises, the pressure is finite, the divergence stays at
