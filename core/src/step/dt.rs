@@ -75,33 +75,32 @@ impl Stepper {
 mod tests {
     use super::land_on;
 
+    /// The steps of a run of length `t_end` (T) at the regular step `dt`, and where it ends.
+    fn steps(dt: f64, t_end: f64) -> (Vec<f64>, f64) {
+        let (mut t, mut out) = (0.0, Vec::new());
+        while t_end - t > 1e-12 * t_end {
+            let s = land_on(dt, t_end - t);
+            out.push(s);
+            t += s;
+        }
+        (out, t)
+    }
+
     /// Regular steps, then the remainder halved; never a step below dt / 2 unless the whole
     /// run is shorter.
     #[test]
     fn the_last_steps_split_a_remainder_instead_of_leaving_a_sliver() {
         let dt = 0.1;
         // 1.000001 regular steps left: two steps of about dt / 2, not dt and 1e-6 dt
-        let (mut t, t_end) = (0.0, 1.000001 * dt);
-        let mut steps = Vec::new();
-        while t_end - t > 1e-12 * t_end {
-            let s = land_on(dt, t_end - t);
-            steps.push(s);
-            t += s;
-        }
-        assert_eq!(steps.len(), 2, "{steps:?}");
-        assert!(steps.iter().all(|&s| s > 0.49 * dt && s < dt), "{steps:?}");
-        assert!((t - t_end).abs() <= 1e-15, "t {t}");
+        let (s, t) = steps(dt, 1.000001 * dt);
+        assert_eq!(s.len(), 2, "{s:?}");
+        assert!(s.iter().all(|&s| s > 0.49 * dt && s < dt), "{s:?}");
+        assert!((t - 1.000001 * dt).abs() <= 1e-15, "t {t}");
         // a longer run: regular steps, then the split pair
-        let (mut t, t_end) = (0.0, 10.3 * dt);
-        let mut steps = Vec::new();
-        while t_end - t > 1e-12 * t_end {
-            let s = land_on(dt, t_end - t);
-            steps.push(s);
-            t += s;
-        }
-        assert_eq!(steps.len(), 11, "{steps:?}");
-        assert!(steps[..9].iter().all(|&s| s == dt), "{steps:?}");
-        assert!((steps[9] - 0.65 * dt).abs() < 1e-12 && (steps[10] - 0.65 * dt).abs() < 1e-12);
+        let (s, _) = steps(dt, 10.3 * dt);
+        assert_eq!(s.len(), 11, "{s:?}");
+        assert!(s[..9].iter().all(|&s| s == dt), "{s:?}");
+        assert!((s[9] - 0.65 * dt).abs() < 1e-12 && (s[10] - 0.65 * dt).abs() < 1e-12);
         // a whole run shorter than one step: one step of its length
         assert_eq!(land_on(dt, 0.3 * dt), 0.3 * dt);
         // exactly two steps left: two regular steps
