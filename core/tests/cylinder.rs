@@ -95,19 +95,18 @@ fn coarse_grid_numbers_are_pinned() {
 /// regular one) it was +9 % and +2.6 %.
 const LAST_CD: f64 = 0.02;
 
-/// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits.
-/// Measured (this build, test profile, about 5-10 s each): `midpoint` cd 5.19689 (-6.9 %), cl
-/// 0.01315, delta_p 0.11686 (-0.56 %); `end` cd 5.55783 (-0.39 %), cl 0.00359, delta_p 0.11797
-/// (+0.38 %) (5.20000 / 5.55926 before the run's last step was split: the window mean holds
-/// it). cd and delta_p pinned within 2 % (the size of the errors that matter), cl (noise
-/// level at this grid: the count-aware reseeding moved it from 0.00159 / 0.00132) within 30 %.
-/// The `midpoint` deficit is mostly not the split's: halving dt moves the two splits towards
-/// each other (docs/cylinder.md, "The cut-cell drag and dt").
+/// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits, forces
+/// by the volume form (`output/forces/volume.rs`). Measured (this build, test profile, about
+/// 5-10 s each): `midpoint` cd 5.69566 (+2.08 %), cl 0.01953, delta_p 0.11686 (-0.56 %); `end`
+/// cd 5.98575 (+7.28 %: its first-order time error, docs/cylinder.md), cl 0.01661, delta_p
+/// 0.11797 (+0.38 %). The surface integral over the cut segments gave cd 5.19689 / 5.55783 on
+/// the same runs (session 10). cd and delta_p pinned within 2 % (the size of the errors that
+/// matter), cl (noise level at this grid) within 30 %.
 #[test]
 fn coarse_grid_cut_numbers_are_pinned() {
     for (split, cd_m, cl_m, dp_m) in [
-        ("midpoint", 5.19689, 0.01315, 0.11686),
-        ("end", 5.55783, 0.00359, 0.11797),
+        ("midpoint", 5.69566, 0.01953, 0.11686),
+        ("end", 5.98575, 0.01661, 0.11797),
     ] {
         let ((cd, cl, dp, _, _), [(dt0, cd0), (dt1, cd1)]) =
             run_scene_last(&scene_split(10, 8.0, "cut", split));
@@ -124,25 +123,23 @@ fn coarse_grid_cut_numbers_are_pinned() {
     }
 }
 
-/// Cut cells, split `end`, 20 cells per D (about 40 s): measured cd 5.52130 (-1.04 %), cl
-/// 0.01258 (+18.4 %), delta_p 0.11666 (-0.74 %) (docs/cylinder.md had 5.52269, 0.01282,
-/// 0.11676 before the count-aware reseeding). cd and delta_p pinned
-/// within 1 %, cl within 10 %.
+/// Cut cells, the default `midpoint` split, 20 cells per D (about 60 s), volume-form forces:
+/// measured cd 5.59946 (+0.36 %), cl 0.01479 (+39 %), delta_p 0.11552 (-1.70 %)
+/// (docs/cylinder.md, session 11). cd and delta_p pinned within 1 %, cl within 10 %.
 #[test]
-#[ignore = "40 s: cut cells at 20 cells per D"]
+#[ignore = "60 s: cut cells at 20 cells per D"]
 fn cut_20_per_d_numbers_are_pinned() {
-    let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "end"));
-    support::assert_pinned("cut end cd, 20 per D", cd, 5.52130, 0.01);
-    support::assert_pinned("cut end cl, 20 per D", cl, 0.01258, 0.1);
-    support::assert_pinned("cut end delta_p, 20 per D", dp, 0.11666, 0.01);
+    let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "midpoint"));
+    support::assert_pinned("cut midpoint cd, 20 per D", cd, 5.59946, 0.01);
+    support::assert_pinned("cut midpoint cl, 20 per D", cl, 0.01479, 0.1);
+    support::assert_pinned("cut midpoint delta_p, 20 per D", dp, 0.11552, 0.01);
 }
 
 /// The cut-cell rows of `crank_nicolson` end to end: 10 cells per D, split `end`, t = 8.
-/// Measured (test profile, 5.9 s): cd 5.57954, delta_p 0.11737 (-0.13 %), cl -0.00078 (noise
-/// level at this grid); backward Euler on the same run: 5.55904, 0.11802 (row above). At 20
-/// per D Crank-Nicolson gave cd 5.53229 (-0.85 %), cl 0.01354 (+27.5 %), delta_p 0.11569
-/// (-1.56 %) against backward Euler's -1.02 %, +20.7 %, -0.65 %: no systematic gain on this
-/// steady case (the 10-per-D cd is close by chance). cd and delta_p pinned within 2 %.
+/// Measured (test profile, volume-form forces, session 11): cd 5.98012, delta_p 0.11685
+/// (-0.57 %), cl 0.01432; backward Euler on the same run: cd 5.98575, delta_p 0.11797 (test
+/// above): Crank-Nicolson does not remove the `end` split's time error. cd and delta_p pinned
+/// within 2 %.
 #[test]
 fn coarse_grid_cut_crank_nicolson_numbers_are_pinned() {
     let mut s = scene_split(10, 8.0, "cut", "end");
@@ -150,7 +147,7 @@ fn coarse_grid_cut_crank_nicolson_numbers_are_pinned() {
     assert!(s.validate().is_empty(), "{:?}", s.validate());
     let (cd, cl, dp, _, _) = run_scene(&s);
     println!("cut end crank_nicolson: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
-    support::assert_pinned("cut crank_nicolson cd", cd, 5.57954, 0.02);
-    support::assert_pinned("cut crank_nicolson delta_p", dp, 0.11737, 0.02);
+    support::assert_pinned("cut crank_nicolson cd", cd, 5.98012, 0.02);
+    support::assert_pinned("cut crank_nicolson delta_p", dp, 0.11685, 0.02);
     assert!(cl.is_finite() && cl.abs() < 0.05, "{cl}");
 }

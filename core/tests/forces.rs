@@ -1,9 +1,10 @@
 //! Forces on solids against an analytic balance: a body-force-driven channel whose walls are
 //! two solid blocks. At steady state the wall forces balance the body force on the fluid,
 //! `F_x = rho f A` in total (A the fluid area), half on each block by symmetry, and the
-//! diagnostics' `drag` is that sum (`core/src/output/forces.rs` says why the staircase face
-//! integral meets the balance to the steady residual).
+//! diagnostics' `drag` is that sum (`core/src/output/forces/mod.rs` says why the staircase face
+//! integral meets the balance to the steady residual; in `cut` mode the volume form does).
 
+use mlemp_core::output::forces::{forces, volume};
 use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid, SolidsMethod};
 use mlemp_core::{Scene, Simulation};
 
@@ -45,7 +46,15 @@ fn drag_error_of(scene: &Scene) -> f64 {
     let last = records.last().expect("a record");
     let m = &result.metrics;
     let parts = m["drag_solid_0"] + m["drag_solid_1"];
-    assert!((parts - last.drag.expect("drag")).abs() < 1e-9 * total);
+    // result.json's per-solid forces are those of the last fields; in `cut` mode the record
+    // also has the volume form's rate term (the steady residual's size)
+    let tol = if scene.solids_method == SolidsMethod::Cut {
+        1e-4
+    } else {
+        1e-9
+    };
+    let d = last.drag.expect("drag");
+    assert!((parts - d).abs() < tol * total, "{parts} against {d}");
     (last.drag.expect("drag") - total) / total
 }
 
@@ -142,10 +151,12 @@ fn cut_channel(n: usize) -> Scene {
     s
 }
 
-/// The cut-segment force integral ([`mlemp_core::output::forces::cut_forces`]) on the whole
-/// step: the summed drag against `rho f A` with walls between grid lines. Measured: -1.72 %
-/// at 16 fluid rows, -0.185 % at 32 (observed order 3.2: the error of the sampled profile
-/// along the normal falls faster than h). Pinned within 15 %.
+/// The cut-cell force (the volume form, [`mlemp_core::output::forces::volume`]) on the whole
+/// step: the summed drag against `rho f A` with walls between grid lines. Measured: +1.40e-4
+/// at 16 fluid rows, -6.44e-5 at 32, the size of the steady residual (as the staircase's face
+/// integral under `end`, above). The surface integral over the cut segments gave -1.72e-2 and
+/// -1.85e-3 on the same runs (session 10). Pinned within 25 % (the errors are at the level of
+/// the run's steady residual).
 #[test]
 fn cut_walls_off_the_grid_balance_the_body_force() {
     let (e16, e32) = (
@@ -153,6 +164,37 @@ fn cut_walls_off_the_grid_balance_the_body_force() {
         drag_error_of(&cut_channel(32)),
     );
     println!("cut channel: drag error 16 rows {e16:.4e}, 32 rows {e32:.4e}");
-    support::assert_pinned("cut drag error, 16 rows", e16, -1.7224e-2, 0.15);
-    support::assert_pinned("cut drag error, 32 rows", e32, -1.8537e-3, 0.15);
+    support::assert_pinned("cut drag error, 16 rows", e16, 1.4027e-4, 0.25);
+    support::assert_pinned("cut drag error, 32 rows", e32, -6.4404e-5, 0.25);
+}
+
+/// The volume form ([`mlemp_core::output::forces::volume`]) of the exact Poiseuille profile
+/// `u = f/(2 nu) (y - y0)(y1 - y)` sampled at the cut channel's cell centres gives each wall
+/// `rho f A / 2`: measured relative errors 1.94e-4 / 3.90e-4 (lower / upper wall, 16 rows) and
+/// 1.69e-5 / 2.26e-5 (32 rows), the midpoint rule on the ring. Pinned at 1.25x. (With a
+/// quintic weight on a ring 5 cells wide it was -1.9 % / -4.9 % at 16 rows.)
+#[test]
+fn the_volume_form_of_the_exact_profile_balances_the_body_force() {
+    let mut errs = Vec::new();
+    for n in [16, 32] {
+        let s = cut_channel(n);
+        let g = mlemp_core::grid::MacGrid::from_scene(&s).expect("grid");
+        let y0 = 1.63 / n as f64;
+        let cut = g.cut.as_ref().expect("cut mode");
+        let w = volume::ForceWeights::new(&g, cut);
+        assert!(w.has_ring(0) && w.has_ring(1));
+        let centre = |c: usize| {
+            let y = ((c / g.nx) as f64 + 0.5) * g.dy;
+            [4.0 * (y - y0) * (y0 + 1.0 - y), 0.0, 0.0]
+        };
+        let f = forces(&g, Some(&w), 1.0, 1.0, [8.0, 0.0], &centre, None);
+        for wall in &f {
+            errs.push((wall[0] - 4.0) / 4.0);
+            assert!(wall[1].abs() < 1e-12, "{f:?}");
+        }
+    }
+    println!("exact profile, volume form: wall force errors {errs:?}");
+    for (e, bar) in errs.iter().zip([1.94e-4, 3.90e-4, 1.69e-5, 2.26e-5]) {
+        assert!(e.abs() < 1.25 * bar, "{errs:?}");
+    }
 }

@@ -23,7 +23,7 @@
 use crate::geometry::shape::Union;
 use crate::grid::{MacGrid, SideKind, inflow_speed};
 use crate::output::fields::{CentreSampler, FieldSet, Fields};
-use crate::output::forces::{coefficient, staircase_forces};
+use crate::output::forces::{coefficient, forces, volume::ForceWeights};
 use crate::output::periodic::{ForceHistory, periodic_metrics};
 use crate::output::points::sample_near_solids;
 use crate::reference;
@@ -314,9 +314,20 @@ pub fn reference_metrics(
     m
 }
 
-/// Per-solid forces of the cell-centred fields `fs` ([`crate::output::forces`]).
+/// Per-solid forces of the cell-centred fields `fs` ([`crate::output::forces`]; without the
+/// volume form's rate term: these are window means or the last fields).
 fn fs_forces(scene: &Scene, grid: &MacGrid, fs: &FieldSet) -> Vec<[f64; 2]> {
-    staircase_forces(grid, scene.fluid.viscosity, |c| [fs.u[c], fs.v[c], fs.p[c]])
+    let weights = grid.cut.as_ref().map(|cut| ForceWeights::new(grid, cut));
+    let centre = |c: usize| [fs.u[c], fs.v[c], fs.p[c]];
+    forces(
+        grid,
+        weights.as_ref(),
+        scene.fluid.density,
+        scene.fluid.viscosity,
+        scene.body_force,
+        &centre,
+        None,
+    )
 }
 
 /// The DFG cylinder metrics (case 2D-1): `cd`, `cl` of the summed forces with

@@ -283,8 +283,10 @@ impl Stepper {
         } else {
             f64::NAN
         };
+        // after swap_in, u_new / v_new hold the faces the step started from
         let (d, umax) = record::record(
             m,
+            [&self.ws.u_new, &self.ws.v_new],
             &pr,
             record::StepInfo {
                 dt,

@@ -41,7 +41,14 @@ pub struct StepInfo {
 }
 
 /// The record of the step that just ended, and the largest particle or grid speed (L/T).
-pub fn record(m: &Model, pr: &Params, s: StepInfo, t: Timings) -> (Diagnostics, f64) {
+/// `previous`: the grid faces `[u, v]` at the start of the step (the forces' rate term).
+pub fn record(
+    m: &Model,
+    previous: [&[f64]; 2],
+    pr: &Params,
+    s: StepInfo,
+    t: Timings,
+) -> (Diagnostics, f64) {
     let ke = 0.5
         * pr.rho
         * m.grid.dx
@@ -79,18 +86,25 @@ pub fn record(m: &Model, pr: &Params, s: StepInfo, t: Timings) -> (Diagnostics, 
         cd: None,
         cl: None,
     };
-    let d = with_forces(d, m, pr);
+    let d = with_forces(d, m, previous, pr);
     (d, umax.max(grid_umax))
 }
 
 /// `d` with the drag and lift summed over the solids (when some solid blocks a cell) and
 /// their coefficients (with `output.forces`), from the end-of-step fields
 /// ([`crate::output::forces`]).
-fn with_forces(mut d: Diagnostics, m: &Model, pr: &Params) -> Diagnostics {
+fn with_forces(mut d: Diagnostics, m: &Model, previous: [&[f64]; 2], pr: &Params) -> Diagnostics {
     if m.grid.surface.is_empty() {
         return d;
     }
-    let per_solid = forces_of_faces(&m.grid, pr.rho * pr.nu, &m.u, &m.v, &m.p);
+    let per_solid = forces_of_faces(
+        &m.grid,
+        pr.rho,
+        pr.rho * pr.nu,
+        pr.force,
+        [&m.u, &m.v, &m.p],
+        Some((previous, d.dt)),
+    );
     let (fx, fy) = per_solid
         .iter()
         .fold((0.0, 0.0), |(a, b), f| (a + f[0], b + f[1]));

@@ -1,9 +1,13 @@
 //! Forces of the flow on the solids (drag along x, lift along y), per solid, and their
 //! coefficients `c = 2 F / (rho U^2 L)`.
 //!
-//! Method: the surface integral of the traction over the staircase faces
-//! ([`crate::grid::WallFace`]), `F = sum_faces L_f (-p_f n + mu (du_t/dn) t)`, n the unit
-//! normal out of the solid into the fluid, t the face's tangent. On each face:
+//! Which integral ([`forces`]): on a staircase the surface integral over the blocked cells'
+//! faces ([`staircase_forces`]); in `cut` mode the volume form of John (2004)
+//! ([`volume`]), with the surface integral over the cut segments ([`cut_forces`]) for a solid
+//! too close to another or to the domain's sides for the volume form's ring.
+//!
+//! Staircase faces ([`crate::grid::WallFace`]): `F = sum_faces L_f (-p_f n + mu (du_t/dn) t)`,
+//! n the unit normal out of the solid into the fluid, t the face's tangent. On each face:
 //! - `p_f` is the cell pressure extrapolated linearly along the normal to the face,
 //!   `1.5 p_1 - 0.5 p_2` (cells 1 and 2 the first two fluid cells; `p_1` when cell 2 is not
 //!   fluid): exact for a linear pressure field, so a body in a uniform pressure gradient gets
@@ -12,19 +16,21 @@
 //!   distance to the face. This is the wall flux of the viscous step itself (its no-slip
 //!   mirror ghost `-u_t,1` at distance h), so the viscous force is the momentum the step takes
 //!   from the fluid at the wall: in a steady channel the wall forces balance the body force on
-//!   the fluid exactly.
+//!   the fluid exactly. It is first order (the staircase body is not the true body).
 //!
-//! Why the surface integral and not John (2004)'s volume form: the volume form is accurate in
-//! finite elements because it is the residual of the discrete equations that produced u and
-//! p; here advection is Lagrangian (on the particles), so the grid has no discrete convective
-//! term to take the residual of, and `d_t u` of the grid field carries particle noise. The
-//! surface form needs only the end-of-step grid fields, attributes forces per solid, and costs
-//! O(faces) per record (`docs/design/cut-cells.md` section 5). It is first order on a
-//! staircase (the staircase body is not the true body).
+//! Why the volume form in `cut` mode: the surface integral needs u and p within a few cells
+//! of the wall, where the cut cells' fields are least accurate (on DFG 2D-1 it converged
+//! slowly, -6.86 % / -4.72 % / -2.18 % at 10 / 20 / 40 cells per D, where the volume form
+//! gives +2.08 % / +0.36 % / -0.105 %: docs/cylinder.md); the volume form needs only point
+//! values of u and p in a ring away from the wall and the rate of the momentum inside it. On
+//! a staircase the surface form is kept: it is the viscous step's own wall flux (exact in a
+//! channel).
 //!
 //! Owns: the force integration. Must not depend on the step or the run controller.
 
 use crate::grid::MacGrid;
+
+pub mod volume;
 
 /// Cell-centred velocity `[u, v]` of cell `c` from the face fields (the mean of its two
 /// faces per component, as [`crate::output::fields::cell_centred`] computes it), L/T.
@@ -50,15 +56,11 @@ pub fn centre_velocity(grid: &MacGrid, u: &[f64], v: &[f64], c: usize) -> [f64; 
 /// Force of the fluid on each solid, `[F_x, F_y]` per solid in scene order, M L/T^2 per unit
 /// depth, from cell-centred values: `centre(c) = [u, v, p]` of fluid cell `c` (L/T, L/T,
 /// M/(L T^2)); `mu` the dynamic viscosity, M/T. Solids that block no cell get `[0, 0]`.
-/// In `cut` mode the integral runs over the cut segments instead ([`cut_forces`]).
 pub fn staircase_forces(
     grid: &MacGrid,
     mu: f64,
     centre: impl Fn(usize) -> [f64; 3],
 ) -> Vec<[f64; 2]> {
-    if let Some(cut) = &grid.cut {
-        return cut_forces(grid, cut, mu, &centre);
-    }
     let mut f = vec![[0.0; 2]; grid.n_solids];
     for w in &grid.surface {
         let [u1, v1, p1] = centre(w.fluid);
@@ -144,12 +146,85 @@ pub fn cut_forces(
     f
 }
 
-/// [`staircase_forces`] of the face fields `(u, v)` and cell pressure `p`.
-pub fn forces_of_faces(grid: &MacGrid, mu: f64, u: &[f64], v: &[f64], p: &[f64]) -> Vec<[f64; 2]> {
-    staircase_forces(grid, mu, |c| {
+/// Force of the fluid on each solid, `[F_x, F_y]` per solid in scene order (M L/T^2 per unit
+/// depth), by the integral of the grid's kind (module docs), from the cell-centred
+/// `centre(c) = [u, v, p]`; `rho` the density (M/L^2 per unit depth), `mu` the dynamic
+/// viscosity, `body_force` the scene's (L/T^2). `rate` (per solid, M L/T^2): the volume
+/// form's `d/dt int rho u phi` ([`volume::ForceWeights::momentum`] over the step); None leaves
+/// it out (exact for a steady flow; the window-mean fields of result.json).
+pub fn forces(
+    grid: &MacGrid,
+    weights: Option<&volume::ForceWeights>,
+    rho: f64,
+    mu: f64,
+    body_force: [f64; 2],
+    centre: &impl Fn(usize) -> [f64; 3],
+    rate: Option<&[[f64; 2]]>,
+) -> Vec<[f64; 2]> {
+    let (Some(cut), Some(w)) = (&grid.cut, weights) else {
+        return staircase_forces(grid, mu, centre);
+    };
+    let steady = w.steady_part(rho, mu, body_force, centre);
+    let needs_surface = steady.iter().any(Option::is_none);
+    let surface = needs_surface.then(|| cut_forces(grid, cut, mu, centre));
+    steady
+        .iter()
+        .enumerate()
+        .map(|(s, f)| match (f, &surface) {
+            (Some(f), _) => {
+                let r = rate.and_then(|r| r.get(s)).copied().unwrap_or([0.0; 2]);
+                [f[0] - r[0], f[1] - r[1]]
+            }
+            (None, Some(surf)) => surf[s],
+            (None, None) => [0.0; 2],
+        })
+        .collect()
+}
+
+/// [`forces`] of the face fields `(u, v)` and cell pressure `p` at the end of a step of `dt`
+/// (T) that started from the faces `previous`: the rate term of the volume form is
+/// `(M(u, v) - M(previous)) / dt`.
+pub fn forces_of_faces(
+    grid: &MacGrid,
+    rho: f64,
+    mu: f64,
+    body_force: [f64; 2],
+    [u, v, p]: [&[f64]; 3],
+    previous: Option<([&[f64]; 2], f64)>,
+) -> Vec<[f64; 2]> {
+    let centre = |c: usize| {
         let [a, b] = centre_velocity(grid, u, v, c);
         [a, b, p[c]]
-    })
+    };
+    let weights = grid
+        .cut
+        .as_ref()
+        .map(|cut| volume::ForceWeights::new(grid, cut));
+    let rate = match (&weights, previous) {
+        (Some(w), Some(([uo, vo], dt))) if dt > 0.0 => {
+            let old = |c: usize| {
+                let [a, b] = centre_velocity(grid, uo, vo, c);
+                [a, b, 0.0]
+            };
+            let (m1, m0) = (w.momentum(rho, &centre), w.momentum(rho, &old));
+            Some(
+                m1.iter()
+                    .zip(&m0)
+                    .map(|(a, b)| [(a[0] - b[0]) / dt, (a[1] - b[1]) / dt])
+                    .collect::<Vec<_>>(),
+            )
+        }
+        _ => None,
+    };
+    forces(
+        grid,
+        weights.as_ref(),
+        rho,
+        mu,
+        body_force,
+        &centre,
+        rate.as_deref(),
+    )
 }
 
 /// The coefficient `2 F / (rho U^2 L)` of a force `F` (M L/T^2 per unit depth).
@@ -193,7 +268,7 @@ mod tests {
         }
         let v = vec![0.0; g.n_v()];
         let p = vec![0.7; g.n_cells()];
-        let f = forces_of_faces(&g, mu, &u, &v, &p);
+        let f = forces_of_faces(&g, 1.0, mu, [0.0; 2], [&u, &v, &p], None);
         // the channel is 1 long; the fluid drags the lower block along +x
         assert!((f[0][0] - mu * uw / h).abs() < 1e-12, "{f:?}");
         // a uniform pressure pushes the lower block down and the upper one up
@@ -218,7 +293,8 @@ mod tests {
                 1.0 + gx * x + gy * y
             })
             .collect();
-        let f = forces_of_faces(&g, 0.1, &vec![0.0; g.n_u()], &vec![0.0; g.n_v()], &p);
+        let (u, v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+        let f = forces_of_faces(&g, 1.0, 0.1, [0.0; 2], [&u, &v, &p], None);
         let area = 0.25 * 0.2; // 5 x 4 cells of 0.05
         assert!((f[0][0] + gx * area).abs() < 1e-12, "{f:?}");
         assert!((f[0][1] + gy * area).abs() < 1e-12, "{f:?}");
