@@ -35,6 +35,7 @@ pub mod viscous;
 use crate::grid::{Ghost, MacGrid};
 use crate::model::Model;
 use crate::output::diagnostics::{Diagnostics, Reason};
+use crate::output::forces::volume::ForceWeights;
 use crate::scene::{PressureSplit, Scene, TimeSpec, TransferScheme};
 use g2p::{FacePair, G2p, G2pInput};
 use p2g::P2g;
@@ -150,6 +151,8 @@ pub struct Stepper {
     pressure: PressureSolver,
     params: Params,
     ws: Workspace,
+    /// The volume form's weights of the forces in `cut` mode (a function of the grid).
+    force_weights: Option<ForceWeights>,
 }
 
 fn ms(t: Instant) -> f64 {
@@ -187,6 +190,7 @@ impl Stepper {
                 forces: scene.output.forces,
             },
             ws: Workspace::new(grid),
+            force_weights: grid.cut.as_ref().map(|cut| ForceWeights::new(grid, cut)),
         })
     }
 
@@ -287,6 +291,7 @@ impl Stepper {
         let (d, umax) = record::record(
             m,
             [&self.ws.u_new, &self.ws.v_new],
+            self.force_weights.as_ref(),
             &pr,
             record::StepInfo {
                 dt,

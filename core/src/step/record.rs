@@ -5,7 +5,7 @@
 use super::{Params, StepError, dt::max_particle_speed};
 use crate::model::Model;
 use crate::output::diagnostics::{Diagnostics, Reason};
-use crate::output::forces::{coefficient, forces_of_faces};
+use crate::output::forces::{coefficient, forces_of_faces, volume::ForceWeights};
 use rayon::prelude::*;
 
 /// Wall-clock milliseconds per phase of one step.
@@ -41,10 +41,12 @@ pub struct StepInfo {
 }
 
 /// The record of the step that just ended, and the largest particle or grid speed (L/T).
-/// `previous`: the grid faces `[u, v]` at the start of the step (the forces' rate term).
+/// `previous`: the grid faces `[u, v]` at the start of the step (the forces' rate term);
+/// `weights`: the volume form's weights in `cut` mode.
 pub fn record(
     m: &Model,
     previous: [&[f64]; 2],
+    weights: Option<&ForceWeights>,
     pr: &Params,
     s: StepInfo,
     t: Timings,
@@ -86,19 +88,26 @@ pub fn record(
         cd: None,
         cl: None,
     };
-    let d = with_forces(d, m, previous, pr);
+    let d = with_forces(d, m, previous, weights, pr);
     (d, umax.max(grid_umax))
 }
 
 /// `d` with the drag and lift summed over the solids (when some solid blocks a cell) and
 /// their coefficients (with `output.forces`), from the end-of-step fields
 /// ([`crate::output::forces`]).
-fn with_forces(mut d: Diagnostics, m: &Model, previous: [&[f64]; 2], pr: &Params) -> Diagnostics {
+fn with_forces(
+    mut d: Diagnostics,
+    m: &Model,
+    previous: [&[f64]; 2],
+    weights: Option<&ForceWeights>,
+    pr: &Params,
+) -> Diagnostics {
     if m.grid.surface.is_empty() {
         return d;
     }
     let per_solid = forces_of_faces(
         &m.grid,
+        weights,
         pr.rho,
         pr.rho * pr.nu,
         pr.force,

@@ -183,9 +183,11 @@ pub fn forces(
 
 /// [`forces`] of the face fields `(u, v)` and cell pressure `p` at the end of a step of `dt`
 /// (T) that started from the faces `previous`: the rate term of the volume form is
-/// `(M(u, v) - M(previous)) / dt`.
+/// `(M(u, v) - M(previous)) / dt`. `weights`: the grid's [`volume::ForceWeights`] in `cut`
+/// mode (a function of the grid alone: built once per run).
 pub fn forces_of_faces(
     grid: &MacGrid,
+    weights: Option<&volume::ForceWeights>,
     rho: f64,
     mu: f64,
     body_force: [f64; 2],
@@ -196,11 +198,7 @@ pub fn forces_of_faces(
         let [a, b] = centre_velocity(grid, u, v, c);
         [a, b, p[c]]
     };
-    let weights = grid
-        .cut
-        .as_ref()
-        .map(|cut| volume::ForceWeights::new(grid, cut));
-    let rate = match (&weights, previous) {
+    let rate = match (weights, previous) {
         (Some(w), Some(([uo, vo], dt))) if dt > 0.0 => {
             let old = |c: usize| {
                 let [a, b] = centre_velocity(grid, uo, vo, c);
@@ -216,15 +214,7 @@ pub fn forces_of_faces(
         }
         _ => None,
     };
-    forces(
-        grid,
-        weights.as_ref(),
-        rho,
-        mu,
-        body_force,
-        &centre,
-        rate.as_deref(),
-    )
+    forces(grid, weights, rho, mu, body_force, &centre, rate.as_deref())
 }
 
 /// The coefficient `2 F / (rho U^2 L)` of a force `F` (M L/T^2 per unit depth).
@@ -268,7 +258,7 @@ mod tests {
         }
         let v = vec![0.0; g.n_v()];
         let p = vec![0.7; g.n_cells()];
-        let f = forces_of_faces(&g, 1.0, mu, [0.0; 2], [&u, &v, &p], None);
+        let f = forces_of_faces(&g, None, 1.0, mu, [0.0; 2], [&u, &v, &p], None);
         // the channel is 1 long; the fluid drags the lower block along +x
         assert!((f[0][0] - mu * uw / h).abs() < 1e-12, "{f:?}");
         // a uniform pressure pushes the lower block down and the upper one up
@@ -294,7 +284,7 @@ mod tests {
             })
             .collect();
         let (u, v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
-        let f = forces_of_faces(&g, 1.0, 0.1, [0.0; 2], [&u, &v, &p], None);
+        let f = forces_of_faces(&g, None, 1.0, 0.1, [0.0; 2], [&u, &v, &p], None);
         let area = 0.25 * 0.2; // 5 x 4 cells of 0.05
         assert!((f[0][0] + gx * area).abs() < 1e-12, "{f:?}");
         assert!((f[0][1] + gy * area).abs() < 1e-12, "{f:?}");
