@@ -4,8 +4,9 @@
 
 mod support;
 
-use mlemp_core::geometry::shape::{Circle, Shape};
+use mlemp_core::geometry::shape::{Circle, Shape, Union};
 use mlemp_core::grid::{Ghost, MacGrid};
+use mlemp_core::output::points::sample_near_solids;
 use mlemp_core::particles::SplitMix64;
 use mlemp_core::pressure::PressureSolver;
 use mlemp_core::scene::{Solid, SolidsMethod};
@@ -80,7 +81,7 @@ const MR: f64 = 0.2;
 /// rho = 1) and `u_e`. Returns (max |p - q| over the fluid cells within 2 h of the surface,
 /// the same farther than 0.1 out, max |u - u_e| over the active faces whose centre lies in the
 /// fluid), the mean of `p - q` taken out.
-fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64) {
+fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64, [f64; 2]) {
     use std::f64::consts::PI;
     // grad psi
     let gpsi = |x: f64, y: f64| {
@@ -141,6 +142,31 @@ fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64) {
         })
         .collect();
     let mean = cells.iter().map(|c| c.0).sum::<f64>() / cells.len() as f64;
+    // the pressure on the surface at 97 points by the shipped rule (output::points) and by the
+    // linear extrapolation from 1.5 h and 3 h out (the rule before session 12)
+    let fs = mlemp_core::output::fields::cell_centred(&g, &u, &v, &p);
+    let sampler = mlemp_core::output::fields::CentreSampler::new(&g, &fs);
+    let circle = Union::new(vec![Shape::Circle(Circle {
+        centre: MC,
+        radius: MR,
+    })]);
+    let mut surface = [0.0f64; 2];
+    for k in 0..97 {
+        let th = 2.0 * PI * (k as f64 + 0.1) / 97.0;
+        let (c, sn) = (th.cos(), th.sin());
+        let xs = [MC[0] + MR * c, MC[1] + MR * sn];
+        let at = |d: f64| sampler.sample("p", xs[0] + d * c, xs[1] + d * sn) - mean;
+        let linear = 2.0 * at(1.5 * h) - at(3.0 * h);
+        let rule = sample_near_solids(&g, &fs, &circle, "p", xs) - mean;
+        let exact = q(xs[0], xs[1]);
+        for (e, x) in surface.iter_mut().zip([linear, rule]) {
+            *e = if x.is_finite() {
+                e.max((x - exact).abs())
+            } else {
+                f64::INFINITY
+            };
+        }
+    }
     let near = cells
         .iter()
         .filter(|c| c.1 < 2.0 * h)
@@ -162,7 +188,31 @@ fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64) {
             verr = verr.max((a - b).abs());
         }
     }
-    (near, far, verr)
+    (near, far, verr, surface)
+}
+
+/// What [`manufactured_projection`] measures.
+type Projected = (f64, f64, f64, [f64; 2]);
+
+/// The pressure on the surface of the cut circle (`output::points`: the least-squares
+/// quadratic through the pressure unknowns within 2.5 h, cut cells inside the solid included)
+/// against the linear extrapolation from 1.5 h and 3 h out (the rule until session 12), max
+/// error over 97 surface points. Measured (n = 32, 64, 128, 256): the rule 1.310e-4, 2.029e-5,
+/// 6.110e-6, 2.240e-6; the extrapolation 6.374e-3, 1.491e-3, 3.627e-4, 9.005e-5 (order 2.05,
+/// 40x larger at n = 256). Pinned 15 %.
+#[test]
+fn the_surface_pressure_of_the_cut_projection() {
+    for (n, rule, linear) in [
+        (32, 1.310e-4, 6.374e-3),
+        (64, 2.029e-5, 1.491e-3),
+        (128, 6.110e-6, 3.627e-4),
+        (256, 2.240e-6, 9.005e-5),
+    ] {
+        let (_, _, _, [lin, got]) = manufactured_projection(n, SolidsMethod::Cut);
+        println!("n {n}: surface pressure error, rule {got:.3e}, linear extrapolation {lin:.3e}");
+        support::assert_pinned("surface pressure, the rule", got, rule, 0.15);
+        support::assert_pinned("surface pressure, linear extrapolation", lin, linear, 0.15);
+    }
 }
 
 /// The weighted projection is second order at a curved wall: the pressure next to it and the
@@ -178,11 +228,11 @@ fn manufactured_projection(n: usize, method: SolidsMethod) -> (f64, f64, f64) {
 #[test]
 fn the_cut_projection_is_second_order_at_a_circle() {
     let ns = [32, 64, 128, 256];
-    let cut: Vec<(f64, f64, f64)> = ns
+    let cut: Vec<Projected> = ns
         .iter()
         .map(|&n| manufactured_projection(n, SolidsMethod::Cut))
         .collect();
-    let stair: Vec<(f64, f64, f64)> = ns
+    let stair: Vec<Projected> = ns
         .iter()
         .map(|&n| manufactured_projection(n, SolidsMethod::Staircase))
         .collect();
@@ -202,8 +252,7 @@ fn the_cut_projection_is_second_order_at_a_circle() {
         support::assert_pinned("cut pressure near the circle", c.0, m, 0.15);
         support::assert_pinned("cut projected velocity", c.2, mu, 0.15);
     }
-    let order =
-        |e: &[(f64, f64, f64)], f: fn(&(f64, f64, f64)) -> f64| (f(&e[0]) / f(&e[3])).log2() / 3.0;
+    let order = |e: &[Projected], f: fn(&Projected) -> f64| (f(&e[0]) / f(&e[3])).log2() / 3.0;
     let (near, far) = (order(&cut, |c| c.0), order(&cut, |c| c.1));
     println!(
         "cut orders: near {near:.2}, far {far:.2}; staircase near {:.2}",

@@ -97,16 +97,17 @@ const LAST_CD: f64 = 0.02;
 
 /// The coarse grid with cut cells (10 cells per D, t = 8), under both pressure splits, forces
 /// by the volume form (`output/forces/volume.rs`). Measured (this build, test profile, about
-/// 5-10 s each): `midpoint` cd 5.69566 (+2.08 %), cl 0.01953, delta_p 0.11686 (-0.56 %); `end`
+/// 5-10 s each): `midpoint` cd 5.69566 (+2.08 %), cl 0.01953, delta_p 0.11658 (-0.80 %); `end`
 /// cd 5.98575 (+7.28 %: its first-order time error, docs/cylinder.md), cl 0.01661, delta_p
-/// 0.11797 (+0.38 %). The surface integral over the cut segments gave cd 5.19689 / 5.55783 on
-/// the same runs (session 10). cd and delta_p pinned within 2 % (the size of the errors that
-/// matter), cl (noise level at this grid) within 30 %.
+/// 0.11832 (+0.68 %). delta_p by the surface-pressure fit of `output::points` (session 12;
+/// the linear extrapolation before gave 0.11686 / 0.11797). The surface integral over the cut
+/// segments gave cd 5.19689 / 5.55783 on the same runs (session 10). cd pinned within 2 %,
+/// delta_p within 0.5 % (a doubled error fails), cl (noise level at this grid) within 30 %.
 #[test]
 fn coarse_grid_cut_numbers_are_pinned() {
     for (split, cd_m, cl_m, dp_m) in [
-        ("midpoint", 5.69566, 0.01953, 0.11686),
-        ("end", 5.98575, 0.01661, 0.11797),
+        ("midpoint", 5.69566, 0.01953, 0.11658),
+        ("end", 5.98575, 0.01661, 0.11832),
     ] {
         let ((cd, cl, dp, _, _), [(dt0, cd0), (dt1, cd1)]) =
             run_scene_last(&scene_split(10, 8.0, "cut", split));
@@ -119,27 +120,28 @@ fn coarse_grid_cut_numbers_are_pinned() {
         support::assert_pinned(&format!("cut {split} last step's cd"), cd1, cd0, LAST_CD);
         support::assert_pinned(&format!("cut {split} cd"), cd, cd_m, 0.02);
         support::assert_pinned(&format!("cut {split} cl"), cl, cl_m, 0.3);
-        support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.02);
+        support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.005);
     }
 }
 
 /// Cut cells, the default `midpoint` split, 20 cells per D (about 60 s), volume-form forces:
-/// measured cd 5.59946 (+0.36 %), cl 0.01479 (+39 %), delta_p 0.11552 (-1.70 %)
-/// (docs/cylinder.md, session 11). cd and delta_p pinned within 1 %, cl within 10 %.
+/// measured cd 5.59946 (+0.36 %), cl 0.01479 (+39 %), delta_p 0.11680 (-0.61 %; session 12's
+/// surface-pressure fit, 0.11552 before) (docs/cylinder.md). cd and delta_p pinned within 1 %,
+/// cl within 10 %.
 #[test]
 #[ignore = "60 s: cut cells at 20 cells per D"]
 fn cut_20_per_d_numbers_are_pinned() {
     let (cd, cl, dp, _, _) = run_scene(&scene_split(20, 8.0, "cut", "midpoint"));
     support::assert_pinned("cut midpoint cd, 20 per D", cd, 5.59946, 0.01);
     support::assert_pinned("cut midpoint cl, 20 per D", cl, 0.01479, 0.1);
-    support::assert_pinned("cut midpoint delta_p, 20 per D", dp, 0.11552, 0.01);
+    support::assert_pinned("cut midpoint delta_p, 20 per D", dp, 0.11680, 0.01);
 }
 
 /// The cut-cell rows of `crank_nicolson` end to end: 10 cells per D, split `end`, t = 8.
-/// Measured (test profile, volume-form forces, session 11): cd 5.98012, delta_p 0.11685
-/// (-0.57 %), cl 0.01432; backward Euler on the same run: cd 5.98575, delta_p 0.11797 (test
-/// above): Crank-Nicolson does not remove the `end` split's time error. cd and delta_p pinned
-/// within 2 %.
+/// Measured (test profile, volume-form forces, session 11; delta_p by session 12's surface
+/// fit): cd 5.98012, delta_p 0.11836 (+0.71 %), cl 0.01432; backward Euler on the same run: cd
+/// 5.98575, delta_p 0.11832 (test above): Crank-Nicolson does not remove the `end` split's time
+/// error. cd pinned within 2 %, delta_p within 0.5 %.
 #[test]
 fn coarse_grid_cut_crank_nicolson_numbers_are_pinned() {
     let mut s = scene_split(10, 8.0, "cut", "end");
@@ -148,6 +150,6 @@ fn coarse_grid_cut_crank_nicolson_numbers_are_pinned() {
     let (cd, cl, dp, _, _) = run_scene(&s);
     println!("cut end crank_nicolson: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}");
     support::assert_pinned("cut crank_nicolson cd", cd, 5.98012, 0.02);
-    support::assert_pinned("cut crank_nicolson delta_p", dp, 0.11685, 0.02);
+    support::assert_pinned("cut crank_nicolson delta_p", dp, 0.11836, 0.005);
     assert!(cl.is_finite() && cl.abs() < 0.05, "{cl}");
 }

@@ -1,8 +1,10 @@
 //! DFG benchmark 2D-2 (Re 100, periodic vortex shedding; `cases/cylinder-dfg-2d2.json`): the
 //! force history behind the periodic metrics (`output::periodic`) is recorded every step and
-//! survives a checkpoint bit for bit; `measure_2d2` (ignored, minutes) runs the case and prints
-//! the metrics of docs/cylinder-2d2.md: `cargo test --release -p mlemp-core --test
-//! cylinder_periodic -- --ignored --nocapture`.
+//! survives a checkpoint bit for bit; the 10-per-D metrics are pinned for the staircase and
+//! the cut cells. `measure_2d2` (ignored, minutes) runs the case and prints the metrics of
+//! docs/cylinder.md (`MLEMP_PER_D=30 MLEMP_SOLIDS=cut cargo test --workspace --test
+//! cylinder_periodic -- --ignored --nocapture measure_2d2`); `metrics_of_a_recorded_history`
+//! re-reads a history it wrote.
 
 mod support;
 
@@ -10,12 +12,14 @@ use mlemp_core::simulation::Checkpoint;
 use mlemp_core::{NoMonitor, Simulation, Status};
 use std::time::Instant;
 
-/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`.
-fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
+/// The case at `per_d` cells per diameter (grid 22 per_d x 4.1 per_d), to `t_end`, with
+/// `solids_method` `method` (the case's is `cut`).
+fn scene(per_d: usize, t_end: f64, method: &str) -> mlemp_core::Scene {
     let nx = format!("grid.nx={}", 22 * per_d);
     let ny = format!("grid.ny={}", 41 * per_d / 10);
     let t = format!("stop.t_end={t_end}");
-    support::case("cylinder-dfg-2d2", &[&nx, &ny, &t])
+    let m = format!("solids_method={method}");
+    support::case("cylinder-dfg-2d2", &[&nx, &ny, &t, &m])
 }
 
 /// A run stopped at a checkpoint, restored and finished gives the result
@@ -23,7 +27,7 @@ fn scene(per_d: usize, t_end: f64) -> mlemp_core::Scene {
 /// sample per step.
 #[test]
 fn the_force_history_survives_a_checkpoint() {
-    let s = scene(10, 0.06);
+    let s = scene(10, 0.06, "cut");
     let mut whole = Simulation::new(&s).expect("setup");
     let r = whole.run(&mut NoMonitor);
     assert_eq!(r.status, Status::Succeeded, "{}", r.message);
@@ -56,27 +60,50 @@ fn the_force_history_survives_a_checkpoint() {
     assert!(sim.checkpoint().history.is_none());
 }
 
-/// The shipped case at 10 cells per D (220 x 41, 2473 steps), staircase, default split: the
+/// The case at 10 cells per D (220 x 41, 2473 steps) with the staircase, default split: the
 /// shedding metrics pinned to what was measured (docs/cylinder.md; release and test profile
-/// give the same numbers), tight enough that a 2x change of any error fails.
+/// give the same numbers), tight enough that a 2x change of any error fails. The extremes are
+/// those of the per-period series fit (session 12); the largest samples lie outward of them
+/// by the noise (measured: cd_max 3.86327 against 3.76770, cl_max 0.90777 against 0.84007).
 #[test]
 fn coarse_2d2_numbers_are_pinned() {
-    let (r, _) = support::run_recorded(&scene(10, 10.0));
+    let (r, _) = support::run_recorded(&scene(10, 10.0, "staircase"));
     let m = &r.metrics;
     assert_eq!(r.steps, 2473);
     assert_eq!(m["periods"], 13.0);
-    support::assert_pinned("strouhal", m["strouhal"], 0.285050, 0.005);
-    support::assert_pinned("cd_max", m["cd_max"], 3.866396, 0.01);
-    support::assert_pinned("cd_min", m["cd_min"], 3.320021, 0.01);
-    support::assert_pinned("cl_max", m["cl_max"], 0.907765, 0.02);
-    support::assert_pinned("cl_min", m["cl_min"], -1.006392, 0.02);
-    support::assert_pinned("delta_p", m["delta_p"], 2.598384, 0.01);
+    support::assert_pinned("strouhal", m["strouhal"], 0.285086, 0.005);
+    support::assert_pinned("cd_max", m["cd_max"], 3.767699, 0.01);
+    support::assert_pinned("cd_min", m["cd_min"], 3.426937, 0.01);
+    support::assert_pinned("cl_max", m["cl_max"], 0.840069, 0.02);
+    support::assert_pinned("cl_min", m["cl_min"], -0.905989, 0.02);
+    support::assert_pinned("delta_p", m["delta_p"], 2.587487, 0.01);
+    assert!(m["cd_max_sampled"] > m["cd_max"] && m["cl_max_sampled"] > m["cl_max"]);
+    assert!(m["cd_min_sampled"] < m["cd_min"] && m["cl_min_sampled"] < m["cl_min"]);
     // the reference values come from the table, not from here
     let r2 = mlemp_core::reference::dfg::dfg_2d2();
     assert_eq!(Some(m["strouhal_ref"]), r2.strouhal.reference());
 }
 
-/// The 2D-2 metrics at 10 and 20 cells per D (printed; docs/cylinder-2d2.md).
+/// The shipped configuration (cut cells, `midpoint`, volume-form forces) at 10 cells per D
+/// (220 x 41, 2518 steps), pinned to what was measured (session 12, test profile): St -5.18 %,
+/// cd_max +18.6 %, cl_max +30.6 %, delta_p +5.97 % (the ring of the volume form is one
+/// diameter wide here; 30 per D meets the bars, docs/cylinder.md).
+#[test]
+fn coarse_2d2_cut_numbers_are_pinned() {
+    let (r, _) = support::run_recorded(&scene(10, 10.0, "cut"));
+    let m = &r.metrics;
+    assert_eq!(r.steps, 2518);
+    assert_eq!(m["periods"], 14.0);
+    support::assert_pinned("strouhal", m["strouhal"], 0.286211, 0.005);
+    support::assert_pinned("cd_max", m["cd_max"], 3.827179, 0.01);
+    support::assert_pinned("cd_min", m["cd_min"], 3.532922, 0.01);
+    support::assert_pinned("cl_max", m["cl_max"], 1.288694, 0.02);
+    support::assert_pinned("cl_min", m["cl_min"], -1.289612, 0.02);
+    support::assert_pinned("delta_p", m["delta_p"], 2.633127, 0.01);
+}
+
+/// The 2D-2 metrics at 10 and 20 cells per D or `MLEMP_PER_D` (printed; docs/cylinder.md),
+/// with the per-step force history written to `target/cylinder-2d2-N-per-d-history.csv`.
 #[test]
 #[ignore = "minutes: cargo test --release -p mlemp-core --test cylinder_periodic -- --ignored"]
 fn measure_2d2() {
@@ -130,4 +157,31 @@ fn measure_2d2() {
             println!("  {k} = {v:.6}");
         }
     }
+}
+
+/// The 2D-2 metrics of a force history that `measure_2d2` wrote (the CSV `t,cd,cl,delta_p`
+/// named by `MLEMP_HISTORY`), by the shipped rule of `output::periodic`: re-reads a long run
+/// without re-running it (docs/cylinder.md, session 12).
+#[test]
+#[ignore = "needs MLEMP_HISTORY=path/to/history.csv"]
+fn metrics_of_a_recorded_history() {
+    use mlemp_core::output::periodic::ForceHistory;
+    let path = std::env::var("MLEMP_HISTORY").expect("MLEMP_HISTORY names a history CSV");
+    let text = std::fs::read_to_string(&path).expect("read the history");
+    let mut h = ForceHistory::default();
+    for line in text.lines().skip(1) {
+        let x: Vec<f64> = line
+            .split(',')
+            .map(|v| v.trim().parse().expect("a number"))
+            .collect();
+        assert_eq!(x.len(), 4, "t,cd,cl,delta_p: {line}");
+        h.push(x[0], x[1], x[2], x[3]);
+    }
+    let s = support::case("cylinder-dfg-2d2", &[]);
+    let m = mlemp_core::metrics::periodic_dfg_metrics(&s, &h);
+    println!("{path}: {} samples", h.len());
+    for (k, v) in &m {
+        println!("  {k} = {v:.6}");
+    }
+    assert!(m.contains_key("strouhal"), "no whole period in the history");
 }

@@ -379,9 +379,7 @@ fn against(name: &str, suffix: &str, x: f64, q: reference::dfg::Quantity) -> Vec
 /// `fs` (the points lie on the cylinder: [`crate::output::points`]), M/(L T^2).
 pub fn dfg_delta_p(scene: &Scene, grid: &MacGrid, fs: &FieldSet) -> f64 {
     let solids = Union::new(scene.solids.iter().map(|s| s.shape.clone()).collect());
-    let sampler = CentreSampler::new(grid, fs);
-    let h = grid.dx.max(grid.dy);
-    let p = |x: [f64; 2]| sample_near_solids(&sampler, &solids, "p", x, h);
+    let p = |x: [f64; 2]| sample_near_solids(grid, fs, &solids, "p", x);
     p([0.15, 0.2]) - p([0.25, 0.2])
 }
 
@@ -415,7 +413,8 @@ pub fn recirculation_length(grid: &MacGrid, fs: &FieldSet) -> Option<f64> {
 /// The DFG 2D-2 metrics of a force history ([`crate::output::periodic`]): `strouhal`,
 /// `cd_max`, `cd_min`, `cl_max`, `cl_min`, `delta_p`, each with `_ref` and `_rel_err` against
 /// `reference/data/cylinder_dfg.csv`, and `periods` (whole periods measured), `frequency`
-/// (1/T), `cd_max_std`, `cl_max_std` (period-to-period scatter of the extremes) and
+/// (1/T), `cd_max_sampled` ... `cl_min_sampled` (the extremes by samples, not by the series
+/// fit), `cd_max_std`, `cl_max_std` (period-to-period scatter of the extremes) and
 /// `cl_max_drift` (relative change of cl_max over the last period). Empty without a
 /// whole period in the second half of the history or without `output.forces`.
 pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String, f64> {
@@ -437,6 +436,12 @@ pub fn periodic_dfg_metrics(scene: &Scene, h: &ForceHistory) -> BTreeMap<String,
     put("delta_p", pm.delta_p, r.delta_p);
     m.insert("periods".into(), pm.periods as f64);
     m.insert("frequency".into(), pm.frequency);
+    for (name, x) in ["cd_max", "cd_min", "cl_max", "cl_min"]
+        .iter()
+        .zip(pm.sampled)
+    {
+        m.insert(format!("{name}_sampled"), x);
+    }
     m.insert("cd_max_std".into(), pm.cd_max_std);
     m.insert("cl_max_std".into(), pm.cl_max_std);
     if pm.cl_max_drift.is_finite() {

@@ -11,12 +11,15 @@
 //!   `t_0 < t_1 < ... < t_P`, `P >= 1` whole periods; the frequency is `f = P / (t_P - t_0)`
 //!   and `St = f L / U` (`L`, `U` the reference length and velocity of `output.forces`);
 //! - `cd_max`, `cd_min`, `cl_max`, `cl_min` are the extremes over each whole period
-//!   `[t_{i-1}, t_i]`, each refined by the parabola through the extreme sample and its two
-//!   neighbours (sub-step accuracy), averaged over the `P` periods: the particle noise makes
-//!   single periods scatter (DFG 2D-2 at 20 cells per D: per-period `cl_max` 0.956-1.008), so
-//!   the mean is reported with the scatter `cd_max_std`, `cl_max_std`;
+//!   `[t_{i-1}, t_i]` of the least-squares trigonometric series of [`HARMONICS`] harmonics of
+//!   that period's own frequency, fitted to its samples (a period with too few samples: the
+//!   extreme sample refined by the parabola through it and its neighbours), averaged over the
+//!   `P` periods, with the period-to-period scatter `cd_max_std`, `cl_max_std`. The per-step
+//!   forces carry particle noise, and the largest sample of a noisy period is biased outward
+//!   (DFG 2D-2 at 20 cells per D: per-period `cl_max` 0.956-1.008 by samples); the sampled
+//!   extremes are kept beside the fitted ones ([`PeriodicMetrics::sampled`]);
 //! - `delta_p` is taken at `t* = t_max + 1 / (2 f)` (`t_max` the time of a period's lift
-//!   maximum), the DFG definition, and averaged over the periods; when `t*` lies past the end of
+//!   maximum, from the series), the DFG definition, and averaged over the periods; when `t*` lies past the end of
 //!   the history, one period earlier, `t* - 1 / f` (the flow is periodic); linear interpolation
 //!   in time;
 //! - `cl_max_drift = (cl_max(P) - cl_max(P-1)) / cl_max(P)`, the change of the lift maximum
@@ -92,6 +95,9 @@ pub struct PeriodicMetrics {
     pub cl_max_std: f64,
     /// Relative change of `cl_max` between the last two periods (NaN with one period).
     pub cl_max_drift: f64,
+    /// `cd_max`, `cd_min`, `cl_max`, `cl_min` by the largest or smallest sample of each period
+    /// (parabolic refinement) instead of the series fit: the noise biases these outward.
+    pub sampled: [f64; 4],
 }
 
 /// The periodic metrics of `h` with reference length `length` (L) and velocity `velocity`
@@ -163,20 +169,39 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
     let frequency = periods as f64 / (tp - t0);
     // per-period extremes and the delta_p half a period after each lift maximum
     let period = 1.0 / frequency;
-    let mut per: Vec<[f64; 5]> = Vec::with_capacity(periods);
+    let mut per: Vec<[f64; 9]> = Vec::with_capacity(periods);
     for w in crossings.windows(2) {
         let r = (w[0].1 - 1)..w[1].1;
-        let (cl_max, t_max) = extreme(&h.t, &h.cl, r.clone(), 1.0);
-        let mut t_star = t_max + 0.5 * period;
+        let sampled = |y: &[f64], sign: f64| extreme(&h.t, y, r.clone(), sign);
+        let raw = [
+            sampled(&h.cd, 1.0),
+            sampled(&h.cd, -1.0),
+            sampled(&h.cl, 1.0),
+            sampled(&h.cl, -1.0),
+        ];
+        // the series fit over the samples of the period itself (from the first at or after
+        // its start), the sampled extremes where a period has too few samples
+        let inside = w[0].1..w[1].1;
+        let fit = |y: &[f64], j: usize| {
+            fitted_extremes(&h.t, y, inside.clone(), w[0].0, w[1].0)
+                .map_or([raw[2 * j], raw[2 * j + 1]], |e| e)
+        };
+        let [cd_max, cd_min] = fit(&h.cd, 0);
+        let [cl_max, cl_min] = fit(&h.cl, 1);
+        let mut t_star = cl_max.1 + 0.5 * period;
         if t_star > t_last {
             t_star -= period;
         }
         per.push([
-            extreme(&h.t, &h.cd, r.clone(), 1.0).0,
-            extreme(&h.t, &h.cd, r.clone(), -1.0).0,
-            cl_max,
-            extreme(&h.t, &h.cl, r, -1.0).0,
+            cd_max.0,
+            cd_min.0,
+            cl_max.0,
+            cl_min.0,
             at_time(&h.t, &h.delta_p, t_star)?,
+            raw[0].0,
+            raw[1].0,
+            raw[2].0,
+            raw[3].0,
         ]);
     }
     let mean = |c: usize| per.iter().map(|x| x[c]).sum::<f64>() / periods as f64;
@@ -202,6 +227,7 @@ pub fn periodic_metrics(h: &ForceHistory, length: f64, velocity: f64) -> Option<
         cd_max_std: std(0),
         cl_max_std: std(2),
         cl_max_drift,
+        sampled: [mean(5), mean(6), mean(7), mean(8)],
     })
 }
 
@@ -228,6 +254,85 @@ fn extreme(t: &[f64], y: &[f64], r: std::ops::Range<usize>, sign: f64) -> (f64, 
     let b = d01 + c * (t1 - t0);
     let s = (-b / (2.0 * c)).clamp(t0 - t1, t2 - t1);
     (y1 + b * s + c * s * s, t1 + s)
+}
+
+/// Harmonics of a period's own frequency in the least-squares series that each period's
+/// extremes are read from ([`fitted_extremes`]): the drag oscillates at twice the lift's
+/// frequency, so 8 harmonics hold the lift to its 8th and the drag to its 4th.
+pub const HARMONICS: usize = 8;
+
+/// Fewest samples per period for the series fit: four per coefficient; a period with fewer is
+/// read from its samples alone.
+const MIN_SAMPLES_PER_COEFFICIENT: usize = 4;
+
+/// The largest and smallest value, with their times, of the least-squares trigonometric series
+/// `y(t) ~ a_0 + sum_{k=1}^{K} a_k cos(k w s) + b_k sin(k w s)`, `s = t - t_a`,
+/// `w = 2 pi / (t_b - t_a)`, `K` = [`HARMONICS`], fitted to the samples `r` of the whole period
+/// `[t_a, t_b]`. The series is evaluated at 1024 phases and each extreme refined by the
+/// parabola through its neighbours. `None` with fewer than
+/// `MIN_SAMPLES_PER_COEFFICIENT (2K + 1)` samples or a singular fit.
+///
+/// Why: the per-step force carries particle noise (2D-2 at 20 cells per D: std 0.023 in cd, 0.7
+/// % of its value, about a running mean), and the largest of ~170 noisy samples is biased up by
+/// about two standard deviations; the series averages the noise over the period (its value
+/// carries `sqrt((2K + 1) / n)` of the noise).
+fn fitted_extremes(
+    t: &[f64],
+    y: &[f64],
+    r: std::ops::Range<usize>,
+    t_a: f64,
+    t_b: f64,
+) -> Option<[(f64, f64); 2]> {
+    use nalgebra::{DMatrix, DVector};
+    let ncoef = 2 * HARMONICS + 1;
+    let n = r.len();
+    if n < MIN_SAMPLES_PER_COEFFICIENT * ncoef || t_b <= t_a {
+        return None;
+    }
+    let w = 2.0 * std::f64::consts::PI / (t_b - t_a);
+    let basis = |s: f64, row: &mut [f64]| {
+        row[0] = 1.0;
+        for k in 1..=HARMONICS {
+            let (sn, cs) = (k as f64 * w * s).sin_cos();
+            row[2 * k - 1] = cs;
+            row[2 * k] = sn;
+        }
+    };
+    let mut a = DMatrix::<f64>::zeros(n, ncoef);
+    let mut row = vec![0.0; ncoef];
+    for (i, k) in r.clone().enumerate() {
+        basis(t[k] - t_a, &mut row);
+        for (j, &v) in row.iter().enumerate() {
+            a[(i, j)] = v;
+        }
+    }
+    let b = DVector::from_iterator(n, r.map(|k| y[k]));
+    let c = (a.transpose() * &a).cholesky()?.solve(&(a.transpose() * b));
+    let value = |s: f64| {
+        let mut row = vec![0.0; ncoef];
+        basis(s, &mut row);
+        row.iter().zip(c.iter()).map(|(x, y)| x * y).sum::<f64>()
+    };
+    const PHASES: usize = 1024;
+    let ds = (t_b - t_a) / PHASES as f64;
+    let v: Vec<f64> = (0..PHASES).map(|i| value(i as f64 * ds)).collect();
+    let pick = |sign: f64| {
+        let i = (0..PHASES)
+            .max_by(|&p, &q| (sign * v[p]).total_cmp(&(sign * v[q])))
+            .unwrap_or(0);
+        // the parabola through the neighbours (the series is periodic: indices wrap)
+        let (y0, y1, y2) = (v[(i + PHASES - 1) % PHASES], v[i], v[(i + 1) % PHASES]);
+        let den = y0 - 2.0 * y1 + y2;
+        let x = if den.abs() > 0.0 {
+            0.5 * (y0 - y2) / den
+        } else {
+            0.0
+        };
+        let x = x.clamp(-1.0, 1.0);
+        let s = (i as f64 + x) * ds;
+        (value(s), t_a + s)
+    };
+    Some([pick(1.0), pick(-1.0)])
 }
 
 /// `y` at time `s` by linear interpolation (None outside the samples).
@@ -305,6 +410,72 @@ mod tests {
         let t = kept.t[kept.len() - 1] + 0.6 * dt;
         kept.push(t, 197.0, 52.0, 40.0);
         assert_eq!(periodic_metrics(&kept, 0.1, 1.0), None);
+    }
+
+    /// A deterministic noise of standard deviation `std` (uniform, from a linear congruential
+    /// generator), one value per call.
+    fn noise(state: &mut u64, std: f64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (*state >> 11) as f64 / (1u64 << 53) as f64;
+        (u - 0.5) * std * 12f64.sqrt()
+    }
+
+    /// The 2D-2 signal at 20 cells per D: ~166 samples per period, noise std 0.023 in cd and
+    /// 0.025 in cl (as measured about a running mean). Measured: the series fit's extremes lie
+    /// 0.0080, -0.0094, -0.0023, -0.0063 off (cd_max, cd_min, cl_max, cl_min: the drag has two
+    /// peaks per period, and the larger of two noisy peaks keeps some bias); the largest
+    /// samples 0.039, -0.039, 0.034, -0.034 (about 1.5 noise std outward). Pinned: fitted
+    /// within half a noise std, sampled beyond 0.03.
+    #[test]
+    fn the_series_fit_removes_the_noise_bias_of_the_extremes() {
+        let f = 3.018;
+        let mut h = synthetic(f, 1.0 / (166.0 * f), 8.0);
+        let mut state = 12345u64;
+        for k in 0..h.len() {
+            h.cd[k] += noise(&mut state, 0.023);
+            h.cl[k] += noise(&mut state, 0.025);
+        }
+        let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        assert!((m.strouhal - 0.3018).abs() < 1e-3, "{m:?}");
+        let fitted = [
+            m.cd_max - 3.22,
+            m.cd_min - 3.18,
+            m.cl_max - 1.01,
+            m.cl_min + 0.99,
+        ];
+        let sampled = [
+            m.sampled[0] - 3.22,
+            m.sampled[1] - 3.18,
+            m.sampled[2] - 1.01,
+            m.sampled[3] + 0.99,
+        ];
+        println!("fitted errors {fitted:?}, sampled errors {sampled:?}");
+        for (e, std) in fitted.iter().zip([0.023, 0.023, 0.025, 0.025]) {
+            assert!(e.abs() < std / 2.0, "fitted {fitted:?}");
+        }
+        for (e, sign) in sampled.iter().zip([1.0, -1.0, 1.0, -1.0]) {
+            assert!(sign * e > 0.03, "sampled {sampled:?}");
+        }
+    }
+
+    /// A clean signal with enough samples goes through the fit: its extremes to 1e-9.
+    #[test]
+    fn the_series_fit_is_exact_for_a_trigonometric_signal() {
+        let f = 3.018;
+        let h = synthetic(f, 1.0 / (100.0 * f), 8.0);
+        let m = periodic_metrics(&h, 0.1, 1.0).expect("periodic");
+        for (got, want) in [
+            (m.cd_max, 3.22),
+            (m.cd_min, 3.18),
+            (m.cl_max, 1.01),
+            (m.cl_min, -0.99),
+        ] {
+            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        }
+        // half a period after the lift maximum: dp = p0 - q, to the linear interpolation
+        assert!((m.delta_p - 2.38).abs() < 1e-4, "{}", m.delta_p);
     }
 
     #[test]

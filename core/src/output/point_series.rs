@@ -12,7 +12,7 @@
 
 use crate::geometry::shape::Union;
 use crate::grid::MacGrid;
-use crate::output::fields::{CentreSampler, FieldKind, FieldSet, cell_field};
+use crate::output::fields::{FieldKind, FieldSet, cell_field};
 use crate::output::points::sample_near_solids;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -51,15 +51,13 @@ impl PointSeries {
             ..FieldSet::default()
         };
         let solids = Union::new(scene.solids.iter().map(|s| s.shape.clone()).collect());
-        let sampler = CentreSampler::new(grid, &fs);
-        let h = grid.dx.max(grid.dy);
         let row = scene
             .output
             .points
             .iter()
             .flat_map(|pt| {
                 ["p", "u", "v"].map(|name| {
-                    let x = sample_near_solids(&sampler, &solids, name, pt.at, h);
+                    let x = sample_near_solids(grid, &fs, &solids, name, pt.at);
                     x.is_finite().then_some(x)
                 })
             })
