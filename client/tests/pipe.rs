@@ -12,14 +12,16 @@ const SIGPIPE: i32 = 13;
 
 #[test]
 fn interp_study_into_a_closed_pipe_ends_by_sigpipe_without_a_panic() {
+    // the reading end is closed before the child starts: its first write meets no reader
+    // (closing it after spawn raced a child that could finish first on a loaded machine)
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
     let mut child = support::bin()
         .args(["interp-study", "--function", "f", "--n", "9,17"])
-        .stdout(Stdio::piped())
+        .stdout(writer)
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn");
-    // close the reading end before the child prints anything
-    drop(child.stdout.take());
     let status = child.wait().expect("wait");
     let mut err = String::new();
     child
