@@ -18,9 +18,10 @@ pub struct Probe {
 }
 
 /// A point probe: p, u and v at `at` every reported step (points.csv columns `p_{name}`,
-/// `u_{name}`, `v_{name}`; a point within 1.5 cells of a solid, on it or inside it is
-/// evaluated by linear extrapolation along the surface normal from two fluid samples, 1.5 and 3
-/// cells out, to its own distance, or to the surface point when on or inside).
+/// `u_{name}`, `v_{name}`; a point within 1.5 cells of a solid is evaluated at itself, one on
+/// or inside a solid at its nearest surface point: the pressure next to cut-cell solids by the
+/// least-squares quadratic through the cells' pressures within 2.5 cells, everything else by
+/// linear extrapolation along the surface normal from two fluid samples, 1.5 and 3 cells out).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
