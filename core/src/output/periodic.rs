@@ -412,27 +412,22 @@ mod tests {
         assert_eq!(periodic_metrics(&kept, 0.1, 1.0), None);
     }
 
-    /// A deterministic noise of standard deviation `std` (uniform, from a linear congruential
-    /// generator), one value per call.
-    fn noise(state: &mut u64, std: f64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let u = (*state >> 11) as f64 / (1u64 << 53) as f64;
-        (u - 0.5) * std * 12f64.sqrt()
+    /// A uniform noise of standard deviation `std` from the project's generator.
+    fn noise(rng: &mut crate::particles::SplitMix64, std: f64) -> f64 {
+        (rng.next_f64() - 0.5) * std * 12f64.sqrt()
     }
 
     /// The 2D-2 signal at 20 cells per D: ~166 samples per period, noise std 0.023 in cd and
     /// 0.025 in cl (as measured about a running mean). Measured: the series fit's extremes lie
-    /// 0.0080, -0.0094, -0.0023, -0.0063 off (cd_max, cd_min, cl_max, cl_min: the drag has two
+    /// 0.0083, -0.0087, 0.0016, 0.0016 off (cd_max, cd_min, cl_max, cl_min: the drag has two
     /// peaks per period, and the larger of two noisy peaks keeps some bias); the largest
-    /// samples 0.039, -0.039, 0.034, -0.034 (about 1.5 noise std outward). Pinned: fitted
+    /// samples 0.039, -0.040, 0.035, -0.033 (about 1.5 noise std outward). Pinned: fitted
     /// within half a noise std, sampled beyond 0.03.
     #[test]
     fn the_series_fit_removes_the_noise_bias_of_the_extremes() {
         let f = 3.018;
         let mut h = synthetic(f, 1.0 / (166.0 * f), 8.0);
-        let mut state = 12345u64;
+        let mut state = crate::particles::SplitMix64(12345);
         for k in 0..h.len() {
             h.cd[k] += noise(&mut state, 0.023);
             h.cl[k] += noise(&mut state, 0.025);
