@@ -60,6 +60,29 @@ fn the_force_history_survives_a_checkpoint() {
     assert!(sim.checkpoint().history.is_none());
 }
 
+/// Runs the case at 10 cells per D to t = 10 with `method`, asserts its step and period
+/// counts and pins `strouhal`, `cd_max`, `cd_min`, `cl_max`, `cl_min`, `delta_p` to `want`
+/// (St within 0.5 %, the drag and delta_p within 1 %, the lift within 2 %); its metrics.
+fn pinned_10_per_d(
+    method: &str,
+    steps: u64,
+    periods: f64,
+    want: [f64; 6],
+) -> std::collections::BTreeMap<String, f64> {
+    let (r, _) = support::run_recorded(&scene(10, 10.0, method));
+    let m = r.metrics;
+    assert_eq!(r.steps, steps);
+    assert_eq!(m["periods"], periods);
+    let names = [
+        "strouhal", "cd_max", "cd_min", "cl_max", "cl_min", "delta_p",
+    ];
+    let bands = [0.005, 0.01, 0.01, 0.02, 0.02, 0.01];
+    for ((name, v), band) in names.iter().zip(want).zip(bands) {
+        support::assert_pinned(&format!("{method} {name}"), m[*name], v, band);
+    }
+    m
+}
+
 /// The case at 10 cells per D (220 x 41, 2473 steps) with the staircase, default split: the
 /// shedding metrics pinned to what was measured (docs/cylinder.md; release and test profile
 /// give the same numbers), tight enough that a 2x change of any error fails. The extremes are
@@ -67,16 +90,12 @@ fn the_force_history_survives_a_checkpoint() {
 /// by the noise (measured: cd_max 3.86327 against 3.76770, cl_max 0.90777 against 0.84007).
 #[test]
 fn coarse_2d2_numbers_are_pinned() {
-    let (r, _) = support::run_recorded(&scene(10, 10.0, "staircase"));
-    let m = &r.metrics;
-    assert_eq!(r.steps, 2473);
-    assert_eq!(m["periods"], 13.0);
-    support::assert_pinned("strouhal", m["strouhal"], 0.285086, 0.005);
-    support::assert_pinned("cd_max", m["cd_max"], 3.767699, 0.01);
-    support::assert_pinned("cd_min", m["cd_min"], 3.426937, 0.01);
-    support::assert_pinned("cl_max", m["cl_max"], 0.840069, 0.02);
-    support::assert_pinned("cl_min", m["cl_min"], -0.905989, 0.02);
-    support::assert_pinned("delta_p", m["delta_p"], 2.587487, 0.01);
+    let m = &pinned_10_per_d(
+        "staircase",
+        2473,
+        13.0,
+        [0.285086, 3.767699, 3.426937, 0.840069, -0.905989, 2.587487],
+    );
     assert!(m["cd_max_sampled"] > m["cd_max"] && m["cl_max_sampled"] > m["cl_max"]);
     assert!(m["cd_min_sampled"] < m["cd_min"] && m["cl_min_sampled"] < m["cl_min"]);
     // the reference values come from the table, not from here
@@ -90,16 +109,12 @@ fn coarse_2d2_numbers_are_pinned() {
 /// diameter wide here; 30 per D meets the bars, docs/cylinder.md).
 #[test]
 fn coarse_2d2_cut_numbers_are_pinned() {
-    let (r, _) = support::run_recorded(&scene(10, 10.0, "cut"));
-    let m = &r.metrics;
-    assert_eq!(r.steps, 2518);
-    assert_eq!(m["periods"], 14.0);
-    support::assert_pinned("strouhal", m["strouhal"], 0.286211, 0.005);
-    support::assert_pinned("cd_max", m["cd_max"], 3.827179, 0.01);
-    support::assert_pinned("cd_min", m["cd_min"], 3.532922, 0.01);
-    support::assert_pinned("cl_max", m["cl_max"], 1.288694, 0.02);
-    support::assert_pinned("cl_min", m["cl_min"], -1.289612, 0.02);
-    support::assert_pinned("delta_p", m["delta_p"], 2.633127, 0.01);
+    pinned_10_per_d(
+        "cut",
+        2518,
+        14.0,
+        [0.286211, 3.827179, 3.532922, 1.288694, -1.289612, 2.633127],
+    );
 }
 
 /// The 2D-2 metrics at 10 and 20 cells per D or `MLEMP_PER_D` (printed; docs/cylinder.md),

@@ -284,34 +284,32 @@ fn fitted_extremes(
     t_b: f64,
 ) -> Option<[(f64, f64); 2]> {
     use nalgebra::{DMatrix, DVector};
-    let ncoef = 2 * HARMONICS + 1;
+    const NCOEF: usize = 2 * HARMONICS + 1;
     let n = r.len();
-    if n < MIN_SAMPLES_PER_COEFFICIENT * ncoef || t_b <= t_a {
+    if n < MIN_SAMPLES_PER_COEFFICIENT * NCOEF || t_b <= t_a {
         return None;
     }
     let w = 2.0 * std::f64::consts::PI / (t_b - t_a);
-    let basis = |s: f64, row: &mut [f64]| {
-        row[0] = 1.0;
+    // 1, cos(k w s), sin(k w s) for k = 1..=K
+    let basis = |s: f64| {
+        let mut row = [1.0; NCOEF];
         for k in 1..=HARMONICS {
             let (sn, cs) = (k as f64 * w * s).sin_cos();
             row[2 * k - 1] = cs;
             row[2 * k] = sn;
         }
+        row
     };
-    let mut a = DMatrix::<f64>::zeros(n, ncoef);
-    let mut row = vec![0.0; ncoef];
-    for (i, k) in r.clone().enumerate() {
-        basis(t[k] - t_a, &mut row);
-        for (j, &v) in row.iter().enumerate() {
-            a[(i, j)] = v;
-        }
-    }
+    let rows: Vec<[f64; NCOEF]> = r.clone().map(|k| basis(t[k] - t_a)).collect();
+    let a = DMatrix::from_fn(n, NCOEF, |i, j| rows[i][j]);
     let b = DVector::from_iterator(n, r.map(|k| y[k]));
     let c = (a.transpose() * &a).cholesky()?.solve(&(a.transpose() * b));
     let value = |s: f64| {
-        let mut row = vec![0.0; ncoef];
-        basis(s, &mut row);
-        row.iter().zip(c.iter()).map(|(x, y)| x * y).sum::<f64>()
+        basis(s)
+            .iter()
+            .zip(c.iter())
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
     };
     const PHASES: usize = 1024;
     let ds = (t_b - t_a) / PHASES as f64;

@@ -69,7 +69,7 @@ pub fn sample_near_solids(
 /// offsets from `x` in cells) through the values `f` of the non-solid cells whose centres lie
 /// within `radius` (L) of `x`, evaluated at `x` (`c_0`); `None` with fewer than 8 such cells
 /// (6 coefficients and a margin against a degenerate pattern) or a singular fit.
-pub fn local_fit(grid: &MacGrid, f: &[f64], x: [f64; 2], radius: f64) -> Option<f64> {
+fn local_fit(grid: &MacGrid, f: &[f64], x: [f64; 2], radius: f64) -> Option<f64> {
     use nalgebra::{DMatrix, DVector};
     let (dx, dy) = (grid.dx, grid.dy);
     let scale = dx.max(dy);
