@@ -12,6 +12,8 @@ mod support;
 
 use support::{TaylorGreen, assert_pinned, observed_order, periodic_taylor_green};
 
+/// The 256^2 velocity error of transfer `semi_lagrangian` (ignored test below).
+const SL_256: f64 = 6.669e-5;
 /// Relative band of a pinned error.
 const PIN: f64 = 0.10;
 /// Absolute band of a pinned observed order.
@@ -32,6 +34,12 @@ fn pin_sequence(
         .iter()
         .map(|&n| periodic_taylor_green(n, plain_flip, overrides))
         .collect();
+    for (n, t) in ns.iter().zip(&r) {
+        println!(
+            "{label} {n}^2: velocity error {:.4e}, decay-rate error {:.4e}",
+            t.velocity_err, t.rate_err
+        );
+    }
     for (k, (n, t)) in ns.iter().zip(&r).enumerate() {
         assert_pinned(
             &format!("{label} {n}^2 velocity error"),
@@ -128,6 +136,59 @@ fn taylor_green_crank_nicolson_re100_is_pinned() {
     );
     // against the backward-Euler numbers of the test above
     assert!(r[2].velocity_err < 0.5 * 4.29e-3 && r[3].velocity_err < 0.5 * 2.07e-3);
+}
+
+/// Deliverable 6 of issue 14: observed order 2 on the Re 100 sequence. `crank_nicolson` with
+/// transfer `semi_lagrangian` (each particle sends the last step's Catmull-Rom field at the
+/// faces' departure points through its linearised flow map: exact for quadratics in any
+/// particle arrangement). Measured (release build of this test, deterministic): velocity error
+/// 2.785e-2 / 5.586e-3 / 1.213e-3 / 2.789e-4 at 16^2..128^2, observed order 2.32 / 2.20 /
+/// 2.12; decay-rate error +3.86e-3 / -1.68e-3 / -7.35e-4 / -2.21e-4 (orders 1.20, 1.61). The
+/// `apic` transfer on the same sequence (test above): 9.825e-4 at 128^2, order 0.91.
+#[test]
+fn taylor_green_re100_semi_lagrangian_is_second_order() {
+    let r = pin_sequence(
+        "semi_lagrangian Re 100",
+        &[16, 32, 64, 128],
+        false,
+        &[
+            r#"schemes.viscous="crank_nicolson""#,
+            r#"schemes.transfer="semi_lagrangian""#,
+        ],
+        &[2.785e-2, 5.586e-3, 1.213e-3, 2.789e-4],
+        &[3.857e-3, -1.683e-3, -7.354e-4, -2.215e-4],
+        &[2.32, 2.20, 2.12],
+    );
+    for w in r.windows(2) {
+        let p = observed_order(w[0].velocity_err, w[1].velocity_err);
+        assert!(p > 1.9, "observed order {p}: {r:?}");
+    }
+    // against the apic sequence of taylor_green_crank_nicolson_re100_is_pinned
+    assert!(r[3].velocity_err < 0.3 * 9.825e-4, "{r:?}");
+}
+
+/// The same at 256^2 (long: about 2 CPU minutes in release). Measured: 6.669e-5, observed
+/// order 2.06 from 128^2.
+#[test]
+#[ignore]
+fn taylor_green_re100_semi_lagrangian_256() {
+    let ov = [
+        r#"schemes.viscous="crank_nicolson""#,
+        r#"schemes.transfer="semi_lagrangian""#,
+    ];
+    let t = support::periodic_taylor_green(256, false, &ov);
+    println!(
+        "256^2: velocity error {:.4e}, decay-rate error {:.4e}",
+        t.velocity_err, t.rate_err
+    );
+    assert_pinned(
+        "semi_lagrangian 256^2 velocity error",
+        t.velocity_err,
+        SL_256,
+        PIN,
+    );
+    let p = observed_order(2.789e-4, t.velocity_err);
+    assert!(p > 1.8, "128^2 -> 256^2: observed order {p}");
 }
 
 /// Second order in time where the viscous step dominates: the same vortex at Re 10

@@ -97,9 +97,33 @@ fn rbf_mq_with_an_outflow_is_refused_with_the_table_pointer() {
 }
 
 #[test]
+fn semi_lagrangian_with_walls_is_refused_with_the_table_pointer() {
+    let text = r#"{"schemes": {"transfer": "semi_lagrangian"},
+                   "boundaries": {"left": {"type": "periodic"}, "right": {"type": "periodic"}}}"#;
+    let r = rule("semi_lagrangian_periodic");
+    let errs = Scene::from_json(text).unwrap_err();
+    assert_eq!(errs.len(), 1, "{errs:#?}");
+    assert_eq!(
+        (errs[0].pointer.as_str(), errs[0].message.as_str()),
+        ("/schemes/transfer", r.message)
+    );
+    // setup validates first: refused there too (the grid itself would build)
+    let scene = Scene::parse_value(&serde_json::from_str(text).unwrap()).unwrap();
+    assert!(matches!(
+        Simulation::new(&scene),
+        Err(SetupError::Invalid(_))
+    ));
+    // the doubly periodic box without solids is accepted
+    let ok = r#"{"schemes": {"transfer": "semi_lagrangian"},
+                 "boundaries": {"left": {"type": "periodic"}, "right": {"type": "periodic"},
+                                "top": {"type": "periodic"}, "bottom": {"type": "periodic"}}}"#;
+    assert!(Scene::from_json(ok).is_ok());
+}
+
+#[test]
 fn every_rule_of_the_tables_has_a_scene_that_triggers_it() {
     let rules: Vec<&compat::Rule> = compat::RULES.iter().chain(magnitude::RULES).collect();
-    assert_eq!(rules.len(), 22 + 14);
+    assert_eq!(rules.len(), 24 + 14);
     for r in rules {
         let errs: Vec<SceneError> = Scene::from_json(r.example).unwrap_err();
         assert!(

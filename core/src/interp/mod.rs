@@ -28,6 +28,7 @@
 
 pub mod bicubic;
 pub mod bubble;
+pub mod catmull_rom;
 pub mod divfree;
 pub mod flat_limit;
 pub mod rbf_mq;

@@ -190,6 +190,34 @@ pub const RULES: &[Rule] = &[
         example: r#"{"schemes": {"g2p": "divfree"}}"#,
     },
     Rule {
+        id: "semi_lagrangian_periodic",
+        pointer: "/schemes/transfer",
+        message: "transfer `semi_lagrangian` models doubly periodic boxes without solids in \
+                  this build (its Catmull-Rom stencil has no wall or solid ghosts yet); use \
+                  `apic`",
+        broken: |s| {
+            s.schemes.transfer == TransferScheme::SemiLagrangian
+                && !(s.boundaries.periodic_x() && s.boundaries.periodic_y() && s.solids.is_empty())
+        },
+        example: r#"{"schemes": {"transfer": "semi_lagrangian"}}"#,
+    },
+    Rule {
+        id: "semi_lagrangian_schemes",
+        pointer: "/schemes/transfer",
+        message: "transfer `semi_lagrangian` replaces the P2G scheme and moves the particles \
+                  with the bilinear G2P velocity: it needs p2g: kernel, g2p: bilinear and \
+                  flip: 0",
+        broken: |s| {
+            s.schemes.transfer == TransferScheme::SemiLagrangian
+                && (s.schemes.p2g != P2gScheme::Kernel
+                    || s.schemes.g2p != G2pScheme::Bilinear
+                    || s.schemes.flip != 0.0)
+        },
+        example: r#"{"schemes": {"transfer": "semi_lagrangian", "flip": 0.5},
+  "boundaries": {"left": {"type": "periodic"}, "right": {"type": "periodic"},
+                 "top": {"type": "periodic"}, "bottom": {"type": "periodic"}}}"#,
+    },
+    Rule {
         id: "periodic_pair_left",
         pointer: "/boundaries/left/type",
         message: "periodic on one side only: the opposite side must be periodic too",

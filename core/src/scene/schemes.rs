@@ -73,6 +73,17 @@ pub enum TransferScheme {
     /// without the FLIP blend's particle noise.
     #[default]
     Apic,
+    /// Particles as carriers of the grid's local field: each particle sends, to every face in
+    /// its tent support, the Catmull-Rom interpolant of the previous grid field (with the
+    /// carried half impulse under the `midpoint` split) at the face's departure point through
+    /// the particle's linearised flow map, `X = x_p - dt w_p + (I + dt grad w)^-1 (x_f - x_p)`
+    /// (`w_p` the velocity it moved with; [`crate::step::p2g::semi_lagrangian`]). Exact for
+    /// quadratic fields in any particle arrangement, so the arrangement's change does not
+    /// leave the O(h) error per unit time of the linear (`apic`) transfer: the Re 100
+    /// Taylor-Green sequence converges at second order (docs/schemes.md). Doubly periodic
+    /// boxes without solids only in this build; G2P `bilinear` gives the velocity the
+    /// particles move with; `flip` 0.
+    SemiLagrangian,
 }
 
 /// When in a step the particles receive the pressure impulse `dp = -dt grad p / rho`.

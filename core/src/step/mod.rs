@@ -2,7 +2,8 @@
 //!
 //! 1. [`viscous`] on the particles (`mps` only);
 //! 2. [`p2g`]: particle velocities -> MAC faces (with transfer `apic` each particle sends its
-//!    affine field `u_p + C_p (x_f - x_p)`);
+//!    affine field `u_p + C_p (x_f - x_p)`; with `semi_lagrangian` the last step's field at
+//!    each face's departure point through the particle's flow map);
 //! 3. [`viscous`] on the grid and the body force; with `grid_implicit`, `crank_nicolson` or
 //!    the `midpoint` pressure split it starts from the old pressure impulse ([`impulse`]:
 //!    incremental pressure correction);
@@ -70,6 +71,8 @@ pub struct Params {
     pub split: PressureSplit,
     /// Transfer `apic` (particles carry C_p).
     pub apic: bool,
+    /// Transfer `semi_lagrangian` (P2G from the last step's field at departure points).
+    pub semi_lagrangian: bool,
     /// Step control.
     pub time: TimeSpec,
     /// End time, T.
@@ -117,6 +120,8 @@ pub struct Workspace {
     g2p: g2p::G2pPads,
     /// Pressure increment of the incremental projection.
     p_inc: Vec<f64>,
+    /// Transfer `semi_lagrangian`: its deposits and accumulators.
+    sl: p2g::semi_lagrangian::SlWorkspace,
 }
 
 impl Workspace {
@@ -137,6 +142,7 @@ impl Workspace {
             added: Vec::with_capacity(4 * grid.n_cells().min(1 << 12)),
             g2p: Default::default(),
             p_inc: vec![0.0; grid.n_cells()],
+            sl: Default::default(),
         }
     }
 }
@@ -184,6 +190,7 @@ impl Stepper {
                 flip: s.flip,
                 split: s.pressure_split,
                 apic: s.transfer == TransferScheme::Apic,
+                semi_lagrangian: s.transfer == TransferScheme::SemiLagrangian,
                 time: scene.time,
                 t_end: scene.stop.t_end,
                 u_ref,
@@ -311,8 +318,54 @@ impl Stepper {
     fn transfer_to_grid(&mut self, m: &Model) -> Option<p2g::P2gInfo> {
         self.ws.u_p2g.copy_from_slice(&m.u);
         self.ws.v_p2g.copy_from_slice(&m.v);
+        if self.params.semi_lagrangian {
+            self.semi_lagrangian_p2g(m);
+            return None;
+        }
         self.p2g
             .p2g(&m.grid, &m.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g)
+    }
+
+    /// Transfer `semi_lagrangian`: the field the particles were given at the end of the last
+    /// step (the grid field, plus the half impulse under `midpoint`, recomputed from the
+    /// pressure so a restored checkpoint gives the same), built in `u_base` (free until the
+    /// viscous step), then [`p2g::semi_lagrangian::p2g`] over the last step.
+    fn semi_lagrangian_p2g(&mut self, m: &Model) {
+        let pr = self.params;
+        let dt = m.clock.last_dt;
+        let ws = &mut self.ws;
+        if pr.midpoint() {
+            impulse::half(
+                &m.grid,
+                &m.p,
+                dt,
+                pr.rho,
+                pr.force,
+                &mut ws.u_base,
+                &mut ws.v_base,
+            );
+        } else {
+            ws.u_base.fill(0.0);
+            ws.v_base.fill(0.0);
+        }
+        for (b, u) in ws.u_base.iter_mut().zip(&m.u) {
+            *b += u;
+        }
+        for (b, v) in ws.v_base.iter_mut().zip(&m.v) {
+            *b += v;
+        }
+        p2g::semi_lagrangian::p2g(
+            &m.grid,
+            &m.parts,
+            FacePair {
+                u: &ws.u_base,
+                v: &ws.v_base,
+            },
+            dt,
+            &mut ws.u_p2g,
+            &mut ws.v_p2g,
+            &mut ws.sl,
+        );
     }
 
     /// The projection is incremental (the predictor carries the old pressure impulse).

@@ -4,6 +4,7 @@
 
 pub mod kernel;
 pub mod rbf_mq;
+pub mod semi_lagrangian;
 
 use crate::grid::MacGrid;
 use crate::particles::Particles;
