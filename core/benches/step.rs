@@ -1,6 +1,8 @@
 //! `cargo bench -p mlemp-core --bench step`: per-phase cost and particle-steps per second of
 //! the full MLEMP step on the lid-driven cavity at 64², 128², 256² (4 particles per cell), for
-//! the baseline transfers and each G2P scheme at 64², with the fitted growth exponent.
+//! the baseline transfers and each G2P scheme at 64², with the fitted growth exponent; and the
+//! Taylor-Green vortex at 128² with the `apic` and `semi_lagrangian` transfers (the price of the
+//! second-order transfer).
 //! Medians over repeated steps (timings on a shared machine are noisy).
 
 use mlemp_core::scene::{G2pScheme, P2gScheme, TransferScheme};
@@ -116,6 +118,31 @@ fn main() {
             p[3]
         );
     }
+    // the periodic Taylor-Green vortex (Crank-Nicolson): the affine transfer against the
+    // semi-Lagrangian one, side by side
+    println!("\nTaylor-Green Re 100 at 128², crank_nicolson, CFL 0.5 (ms per step; p2g phase)");
+    let tg = |transfer: &str| {
+        support::case(
+            "taylor-green-re100",
+            &[
+                "grid.nx=128",
+                "grid.ny=128",
+                "stop.t_end=1e9",
+                r#"schemes.viscous="crank_nicolson""#,
+                &format!("schemes.transfer=\"{transfer}\""),
+            ],
+        )
+    };
+    let apic = time_steps(&tg("apic"), 5, 40);
+    let sl = time_steps(&tg("semi_lagrangian"), 5, 40);
+    for (name, (ms, p, _)) in [("apic", apic), ("semi_lagrangian", sl)] {
+        println!(
+            "{name:>16}: {ms:8.3} ms/step ({:.2}x apic), p2g {:.3} ms",
+            ms / apic.0,
+            p[1]
+        );
+    }
+
     let mut s = flip(cavity(64));
     s.schemes.p2g = P2gScheme::RbfMq;
     let (ms, p, _) = time_steps(&s, 5, 30);
