@@ -14,7 +14,7 @@ mod support;
 
 /// The lid-driven cavity on n^2 at CFL 1, run by steps (no stop time).
 fn cavity(n: usize) -> Scene {
-    let mut s = support::cavity(n, 1e9);
+    let mut s = support::cavity(n, 1e6);
     s.time.cfl = 1.0;
     s
 }
@@ -127,7 +127,7 @@ fn main() {
             &[
                 "grid.nx=128",
                 "grid.ny=128",
-                "stop.t_end=1e9",
+                "stop.t_end=1e6",
                 r#"schemes.viscous="crank_nicolson""#,
                 &format!("schemes.transfer=\"{transfer}\""),
             ],

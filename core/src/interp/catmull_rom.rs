@@ -49,10 +49,13 @@ impl PeriodicNodes<'_> {
         ([i as isize - 1, j as isize - 1], [fx - i, fy - j])
     }
 
+    /// The wrapped column indices and row offsets of the 4 x 4 stencil from `(i0, j0)`.
     #[inline]
-    fn at(&self, i: isize, j: isize) -> f64 {
+    fn stencil(&self, i0: isize, j0: isize) -> ([usize; 4], [usize; 4]) {
         let (nx, ny) = (self.n[0] as isize, self.n[1] as isize);
-        self.f[(j.rem_euclid(ny) * nx + i.rem_euclid(nx)) as usize]
+        let cols = [0, 1, 2, 3].map(|a| (i0 + a).rem_euclid(nx) as usize);
+        let rows = [0, 1, 2, 3].map(|b| (j0 + b).rem_euclid(ny) as usize * self.n[0]);
+        (cols, rows)
     }
 
     /// The interpolant at `(x, y)` (any position: the grid repeats).
@@ -61,12 +64,11 @@ impl PeriodicNodes<'_> {
         let ([i0, j0], [s, t]) = self.locate(x, y);
         let (wa, _) = weights(s);
         let (wb, _) = weights(t);
+        let (cols, rows) = self.stencil(i0, j0);
         let mut r = 0.0;
-        for (b, wb) in wb.iter().enumerate() {
-            let mut row = 0.0;
-            for (a, wa) in wa.iter().enumerate() {
-                row += wa * self.at(i0 + a as isize, j0 + b as isize);
-            }
+        for (wb, row0) in wb.iter().zip(rows) {
+            let line = &self.f[row0..row0 + self.n[0]];
+            let row: f64 = wa.iter().zip(cols).map(|(wa, c)| wa * line[c]).sum();
             r += wb * row;
         }
         r
@@ -78,11 +80,13 @@ impl PeriodicNodes<'_> {
         let ([i0, j0], [s, t]) = self.locate(x, y);
         let (wa, da) = weights(s);
         let (wb, db) = weights(t);
+        let (cols, rows) = self.stencil(i0, j0);
         let (mut gx, mut gy) = (0.0, 0.0);
         for b in 0..4 {
+            let line = &self.f[rows[b]..rows[b] + self.n[0]];
             let (mut row, mut drow) = (0.0, 0.0);
             for a in 0..4 {
-                let v = self.at(i0 + a as isize, j0 + b as isize);
+                let v = line[cols[a]];
                 row += wa[a] * v;
                 drow += da[a] * v;
             }
