@@ -6,10 +6,12 @@ mod support;
 
 use mlemp_core::geometry::shape::{Circle, Shape, Union};
 use mlemp_core::grid::{Ghost, MacGrid};
+use mlemp_core::output::fields::FieldKind;
 use mlemp_core::output::points::sample_near_solids;
 use mlemp_core::particles::SplitMix64;
 use mlemp_core::pressure::PressureSolver;
-use mlemp_core::scene::{Solid, SolidsMethod};
+use mlemp_core::scene::{Boundary, PressureSplit, Solid, SolidsMethod, SurfaceP2g};
+use mlemp_core::{Simulation, Status};
 
 /// The DFG 2D-1 channel at `per_d` cells per D, cut cells.
 fn dfg(per_d: usize, overrides: &[&str]) -> mlemp_core::Scene {
@@ -422,4 +424,81 @@ fn particle_volume_over_10_flow_throughs_is_pinned() {
     support::assert_pinned("staircase last volume", st.2, 1.0032, 0.005);
     support::assert_pinned("cut min volume", cut.0, 0.9886, 0.005);
     support::assert_pinned("cut last volume", cut.2, 0.9944, 0.005);
+}
+
+/// The body-force channel with cut walls off the grid lines (fluid between y0 = 1.63 h and
+/// y0 + 1, as in `core/tests/forces.rs`), to t = 1 (steady): the largest error of the cell-centre
+/// u against the exact profile `4 (y - y0)(y0 + 1 - y)` (u_max 1) over the cells within 1.5 h
+/// of a wall.
+fn near_wall_profile_error(n: usize, split: PressureSplit, surface: SurfaceP2g) -> f64 {
+    let mut s = mlemp_core::Scene::default();
+    let h = 1.0 / n as f64;
+    let y0 = 1.63 * h;
+    s.domain.height = 1.0 + 4.0 * h;
+    s.grid.nx = 16;
+    s.grid.ny = n + 4;
+    s.boundaries.left = Boundary::Periodic;
+    s.boundaries.right = Boundary::Periodic;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, y0),
+        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.solids_method = SolidsMethod::Cut;
+    s.schemes.pressure_split = split;
+    s.schemes.surface_p2g = surface;
+    s.fluid.viscosity = 1.0;
+    s.body_force = [8.0, 0.0];
+    s.stop.t_end = 1.0;
+    assert!(s.validate().is_empty(), "{:?}", s.validate());
+    let mut sim = Simulation::new(&s).expect("setup");
+    let r = sim.run(&mut support::Records::default());
+    assert_eq!(r.status, Status::Succeeded, "{}", r.message);
+    let u = sim.field(FieldKind::U);
+    let g = sim.grid();
+    let mut err = 0.0f64;
+    for j in 0..g.ny {
+        let y = (j as f64 + 0.5) * g.dy;
+        let d = (y - y0).min(y0 + 1.0 - y);
+        if d > 0.0 && d < 1.5 * h {
+            let exact = 4.0 * (y - y0) * (y0 + 1.0 - y);
+            for i in 0..g.nx {
+                err = err.max((u[j * g.nx + i] - exact).abs());
+            }
+        }
+    }
+    err
+}
+
+/// `surface_p2g`: images mirrored across the true surface against the particles alone, on the
+/// cut channel. Measured (max error of u / u_max within 1.5 h of the walls, 16 / 32 rows):
+/// `one_sided` 3.713e-5 / 1.105e-5 (`midpoint`), 4.263e-5 / 1.187e-5 (`end`); `mirrored`
+/// 6.775e-5 / 2.193e-5 (`midpoint`), 5.922e-5 / 1.596e-5 (`end`). With the carried half
+/// impulse reflected odd like the velocity (the first build) `mirrored` under `midpoint` gave
+/// 7.95e-4 / 2.15e-4: that impulse does not vanish on the wall. The images cost accuracy
+/// because a quadratic profile's image at depth d is off by the curvature times d^2 more than
+/// the particle's own affine deposit (docs/cylinder.md, "P2G images across the true
+/// surface"): `one_sided` stays the default. Pinned within 25 %.
+#[test]
+fn mirrored_surface_images_against_the_exact_channel_profile() {
+    use PressureSplit::{End, Midpoint};
+    use SurfaceP2g::{Mirrored, OneSided};
+    let mut seen = Vec::new();
+    for (split, surface, e16, e32) in [
+        (Midpoint, OneSided, 3.7129e-5, 1.1048e-5),
+        (End, OneSided, 4.2625e-5, 1.1868e-5),
+        (Midpoint, Mirrored, 6.7749e-5, 2.1929e-5),
+        (End, Mirrored, 5.9216e-5, 1.5957e-5),
+    ] {
+        let (m16, m32) = (
+            near_wall_profile_error(16, split, surface),
+            near_wall_profile_error(32, split, surface),
+        );
+        println!("{split:?} {surface:?}: near-wall error {m16:.4e} (16 rows), {m32:.4e} (32)");
+        support::assert_pinned(&format!("{split:?} {surface:?}, 16 rows"), m16, e16, 0.25);
+        support::assert_pinned(&format!("{split:?} {surface:?}, 32 rows"), m32, e32, 0.25);
+        seen.push((m16, m32));
+    }
+    // the default is the more accurate one, under both splits
+    assert!(seen[0].0 < seen[2].0 && seen[0].1 < seen[2].1, "{seen:?}");
+    assert!(seen[1].0 < seen[3].0 && seen[1].1 < seen[3].1, "{seen:?}");
 }

@@ -66,11 +66,16 @@ fn measure_grid_sequence() {
         r.cl.reference(),
         r.delta_p.reference()
     );
-    // MLEMP_SOLIDS=staircase|cut, MLEMP_SPLIT=midpoint|end (the defaults: the case's)
+    // MLEMP_SOLIDS=staircase|cut, MLEMP_SPLIT=midpoint|end, MLEMP_SURFACE_P2G=one_sided|
+    // mirrored (the defaults: the case's)
     let method = std::env::var("MLEMP_SOLIDS").unwrap_or_else(|_| "staircase".into());
     let split = std::env::var("MLEMP_SPLIT").unwrap_or_else(|_| "midpoint".into());
+    let surface = std::env::var("MLEMP_SURFACE_P2G").unwrap_or_else(|_| "one_sided".into());
     for per_d in [10, 20, 40] {
-        let (cd, cl, dp, steps, secs) = run_scene(&scene_split(per_d, 8.0, &method, &split));
+        let mut s = scene_split(per_d, 8.0, &method, &split);
+        s.schemes.surface_p2g = serde_json::from_value(serde_json::Value::String(surface.clone()))
+            .expect("MLEMP_SURFACE_P2G: one_sided or mirrored");
+        let (cd, cl, dp, steps, secs) = run_scene(&s);
         println!(
             "{method} {split} per_d {per_d}: cd {cd:.5} cl {cl:.5} delta_p {dp:.5} steps \
              {steps} wall_s {secs:.1}"
@@ -122,6 +127,34 @@ fn coarse_grid_cut_numbers_are_pinned() {
         support::assert_pinned(&format!("cut {split} cl"), cl, cl_m, 0.3);
         support::assert_pinned(&format!("cut {split} delta_p"), dp, dp_m, 0.005);
     }
+}
+
+/// `surface_p2g: mirrored` on the coarse cut grid (10 per D, `midpoint`, t = 8). Measured
+/// (test profile, about 5 s): cd 5.78020 (+3.60 %, against +2.08 % one-sided), cl 0.02121,
+/// delta_p 0.11738 (-0.12 %); and the last step's cd 6.11213 against 5.73504 the step before
+/// (+6.6 %; one-sided +0.61 %): the images make the P2G field next to the surface depend on dt
+/// (docs/cylinder.md, "P2G images across the true surface"). At 20 per D: cd 5.62962 (+0.90 %,
+/// one-sided +0.36 %), cl 0.01314; at 40 per D cd 5.57959 (+0.001 %, one-sided -0.105 %), cl
+/// 0.01295 (+22.0 %: misses the 20 % bar; one-sided +16.8 %), delta_p -0.22 %. cd and delta_p
+/// pinned within 2 % and 0.5 %, the last-step jump within 25 %.
+#[test]
+fn coarse_grid_cut_mirrored_images_are_pinned() {
+    let mut s = scene_split(10, 8.0, "cut", "midpoint");
+    s.schemes.surface_p2g = mlemp_core::scene::SurfaceP2g::Mirrored;
+    assert!(s.validate().is_empty(), "{:?}", s.validate());
+    let ((cd, cl, dp, _, _), [(_, cd0), (_, cd1)]) = run_scene_last(&s);
+    println!(
+        "cut midpoint mirrored: cd {cd:.5} cl {cl:.5} delta_p {dp:.5}; last cd {cd0:.5} {cd1:.5}"
+    );
+    support::assert_pinned("mirrored cd", cd, 5.78020, 0.02);
+    support::assert_pinned("mirrored delta_p", dp, 0.11738, 0.005);
+    support::assert_pinned(
+        "mirrored last-step cd jump",
+        cd1 / cd0 - 1.0,
+        6.11213 / 5.73504 - 1.0,
+        0.25,
+    );
+    assert!(cl.is_finite() && cl.abs() < 0.05, "{cl}");
 }
 
 /// Cut cells, the default `midpoint` split, 20 cells per D (about 60 s), volume-form forces:

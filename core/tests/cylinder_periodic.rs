@@ -8,6 +8,7 @@
 
 mod support;
 
+use mlemp_core::scene::ViscousScheme;
 use mlemp_core::simulation::Checkpoint;
 use mlemp_core::{NoMonitor, Simulation, Status};
 use std::time::Instant;
@@ -60,17 +61,26 @@ fn the_force_history_survives_a_checkpoint() {
     assert!(sim.checkpoint().history.is_none());
 }
 
-/// Runs the case at 10 cells per D to t = 10 with `method`, asserts its step and period
-/// counts and pins `strouhal`, `cd_max`, `cd_min`, `cl_max`, `cl_min`, `delta_p` to `want`
-/// (St within 0.5 %, the drag and delta_p within 1 %, the lift within 2 %); its metrics.
+/// Runs the case at 10 cells per D to t = 10 with `method` and the viscous step `viscous`,
+/// asserts its step and period counts and pins `strouhal`, `cd_max`, `cd_min`, `cl_max`,
+/// `cl_min`, `delta_p` to `want` (St within 0.5 %, the drag and delta_p within 1 %, the lift
+/// within 2 %); its metrics.
 fn pinned_10_per_d(
-    method: &str,
+    (method, viscous): (&str, ViscousScheme),
     steps: u64,
     periods: f64,
     want: [f64; 6],
 ) -> std::collections::BTreeMap<String, f64> {
-    let (r, _) = support::run_recorded(&scene(10, 10.0, method));
+    let mut s = scene(10, 10.0, method);
+    s.schemes.viscous = viscous;
+    let (r, _) = support::run_recorded(&s);
     let m = r.metrics;
+    println!(
+        "{method} {viscous:?}: {} steps, {} periods, {:?}",
+        r.steps,
+        m["periods"],
+        ["strouhal", "cd_max", "cd_min", "cl_max", "cl_min", "delta_p"].map(|k| m[k])
+    );
     assert_eq!(r.steps, steps);
     assert_eq!(m["periods"], periods);
     let names = [
@@ -83,7 +93,8 @@ fn pinned_10_per_d(
     m
 }
 
-/// The case at 10 cells per D (220 x 41, 2473 steps) with the staircase, default split: the
+/// The case at 10 cells per D (220 x 41, 2473 steps) with the staircase, default split and
+/// backward Euler (the case's viscous step until session 14, kept so these rows stay): the
 /// shedding metrics pinned to what was measured (docs/cylinder.md; release and test profile
 /// give the same numbers), tight enough that a 2x change of any error fails. The extremes are
 /// those of the per-period series fit (session 12); the largest samples lie outward of them
@@ -91,7 +102,7 @@ fn pinned_10_per_d(
 #[test]
 fn coarse_2d2_numbers_are_pinned() {
     let m = &pinned_10_per_d(
-        "staircase",
+        ("staircase", ViscousScheme::GridImplicit),
         2473,
         13.0,
         [0.285086, 3.767699, 3.426937, 0.840069, -0.905989, 2.587487],
@@ -103,17 +114,19 @@ fn coarse_2d2_numbers_are_pinned() {
     assert_eq!(Some(m["strouhal_ref"]), r2.strouhal.reference());
 }
 
-/// The shipped configuration (cut cells, `midpoint`, volume-form forces) at 10 cells per D
-/// (220 x 41, 2518 steps), pinned to what was measured (session 12, test profile): St -5.18 %,
-/// cd_max +18.6 %, cl_max +30.6 %, delta_p +5.97 % (the ring of the volume form is one
-/// diameter wide here; 30 per D meets the bars, docs/cylinder.md).
+/// The shipped configuration (cut cells, `midpoint`, Crank-Nicolson, volume-form forces) at 10
+/// cells per D (220 x 41, 2516 steps, 13 periods), pinned to what was measured (session 14, test
+/// profile): St -5.39 %, cd_max +19.3 %, cl_max +27.0 %, delta_p +5.29 % (the ring of the
+/// volume form is one diameter wide here; 30 per D meets the bars, docs/cylinder.md). Backward
+/// Euler on the same run (session 12): 2518 steps, 14 periods, St -5.18 %, cd_max +18.6 %,
+/// cl_max +30.6 %, delta_p +5.97 %.
 #[test]
 fn coarse_2d2_cut_numbers_are_pinned() {
     pinned_10_per_d(
-        "cut",
-        2518,
-        14.0,
-        [0.286211, 3.827179, 3.532922, 1.288694, -1.289612, 2.633127],
+        ("cut", ViscousScheme::CrankNicolson),
+        2516,
+        13.0,
+        [0.285567, 3.849965, 3.560594, 1.252832, -1.294688, 2.616369],
     );
 }
 

@@ -121,9 +121,44 @@ fn semi_lagrangian_with_walls_is_refused_with_the_table_pointer() {
 }
 
 #[test]
+fn mirrored_surface_images_need_cut_solids() {
+    let r = rule("surface_p2g_mirrored");
+    let circle = r#""solids": [{"shape": "circle", "centre": [0.5, 0.5], "radius": 0.2}]"#;
+    for text in [
+        r#"{"schemes": {"surface_p2g": "mirrored"}, "solids_method": "cut"}"#.to_string(),
+        format!(r#"{{"schemes": {{"surface_p2g": "mirrored"}}, {circle}}}"#),
+    ] {
+        let errs = Scene::from_json(&text).unwrap_err();
+        assert_eq!(errs.len(), 1, "{text}: {errs:#?}");
+        assert_eq!(
+            (errs[0].pointer.as_str(), errs[0].message.as_str()),
+            ("/schemes/surface_p2g", r.message)
+        );
+    }
+    // P2G `rbf_mq` (which sends no images) is refused with solids by its own rule; the
+    // combination breaks this rule too
+    let rbf = format!(
+        r#"{{"schemes": {{"surface_p2g": "mirrored", "p2g": "rbf_mq", "transfer": "flip"}},
+            "solids_method": "cut", {circle}}}"#
+    );
+    let errs = Scene::from_json(&rbf).unwrap_err();
+    assert!(
+        errs.iter().any(|e| e.pointer == "/schemes/surface_p2g"),
+        "{errs:#?}"
+    );
+    let ok = format!(
+        r#"{{"schemes": {{"surface_p2g": "mirrored"}}, "solids_method": "cut", {circle}}}"#
+    );
+    let scene = Scene::from_json(&ok).unwrap();
+    assert!(Simulation::new(&scene).is_ok());
+    let bad = Scene::from_json(r#"{"schemes": {"surface_p2g": "both"}}"#).unwrap_err();
+    assert_eq!(bad[0].pointer, "/schemes/surface_p2g", "{bad:#?}");
+}
+
+#[test]
 fn every_rule_of_the_tables_has_a_scene_that_triggers_it() {
     let rules: Vec<&compat::Rule> = compat::RULES.iter().chain(magnitude::RULES).collect();
-    assert_eq!(rules.len(), 24 + 14);
+    assert_eq!(rules.len(), 25 + 14);
     for r in rules {
         let errs: Vec<SceneError> = Scene::from_json(r.example).unwrap_err();
         assert!(

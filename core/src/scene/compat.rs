@@ -7,7 +7,7 @@
 //! [`super::magnitude`].
 
 use super::{Boundary, P2gScheme, PressureSplit, Reference, Scene, Side, SolidsMethod};
-use super::{G2pScheme, TransferScheme, ViscousScheme, Vortex};
+use super::{G2pScheme, SurfaceP2g, TransferScheme, ViscousScheme, Vortex};
 
 /// One rule of the gate: the field an error names, what the rule requires, and a scene that
 /// breaks it.
@@ -216,6 +216,20 @@ pub const RULES: &[Rule] = &[
         example: r#"{"schemes": {"transfer": "semi_lagrangian", "flip": 0.5},
   "boundaries": {"left": {"type": "periodic"}, "right": {"type": "periodic"},
                  "top": {"type": "periodic"}, "bottom": {"type": "periodic"}}}"#,
+    },
+    Rule {
+        id: "surface_p2g_mirrored",
+        pointer: "/schemes/surface_p2g",
+        message: "surface_p2g: mirrored sends images across the true surface of cut-cell \
+                  solids: it needs solids, solids_method: cut and p2g: kernel (staircase \
+                  solids have their own images across the cell edges)",
+        broken: |s| {
+            s.schemes.surface_p2g == SurfaceP2g::Mirrored
+                && (s.solids.is_empty()
+                    || s.solids_method != SolidsMethod::Cut
+                    || s.schemes.p2g != P2gScheme::Kernel)
+        },
+        example: r#"{"schemes": {"surface_p2g": "mirrored"}}"#,
     },
     Rule {
         id: "periodic_pair_left",

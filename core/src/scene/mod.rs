@@ -46,8 +46,8 @@ pub use initial::{Initial, Vortex};
 pub use output::{DfgCase, Forces, Output, PointProbe, Probe, Reference};
 pub use overrides::apply_override;
 pub use schemes::{
-    EPS_SERIES_RADIUS, EpsSpec, G2pScheme, P2gScheme, PressureSplit, Schemes, TransferScheme,
-    ViscousScheme,
+    EPS_SERIES_RADIUS, EpsSpec, G2pScheme, P2gScheme, PressureSplit, Schemes, SurfaceP2g,
+    TransferScheme, ViscousScheme,
 };
 pub use text::SceneText;
 pub use time::{Stop, TimeSpec};

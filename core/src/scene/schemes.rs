@@ -112,6 +112,23 @@ pub enum PressureSplit {
     Midpoint,
 }
 
+/// How the `kernel` P2G treats the true surface of a solid in `solids_method: cut`
+/// ([`crate::step::p2g::kernel`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceP2g {
+    /// The particles alone: the face average is one-sided next to the surface (the `apic`
+    /// affine part makes it exact for linear fields). Default: measured better
+    /// (docs/cylinder.md, "P2G images across the true surface").
+    #[default]
+    OneSided,
+    /// Each particle within one cell of the surface also sends its image mirrored across it
+    /// (`x_p - 2 d n`, value `2 a - u_p` with `a` the carried half impulse under `midpoint`,
+    /// affine part `-C_p (I - 2 n n^T)`), so the face average sees the no-slip wall.
+    Mirrored,
+}
+
 /// Shape-parameter policy for the RBF schemes (eps in cell-local units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[cfg_attr(feature = "utoipa", derive(utoipa::ToSchema))]
@@ -153,6 +170,8 @@ pub struct Schemes {
     pub transfer: TransferScheme,
     /// Default: `midpoint`.
     pub pressure_split: PressureSplit,
+    /// Default: `one_sided` (`mirrored` needs cut-cell solids and `p2g: kernel`).
+    pub surface_p2g: SurfaceP2g,
 }
 
 impl Default for Schemes {
@@ -165,6 +184,7 @@ impl Default for Schemes {
             eps: EpsSpec::Optimum,
             transfer: TransferScheme::Apic,
             pressure_split: PressureSplit::Midpoint,
+            surface_p2g: SurfaceP2g::OneSided,
         }
     }
 }

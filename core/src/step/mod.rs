@@ -37,7 +37,7 @@ use crate::grid::{Ghost, MacGrid};
 use crate::model::Model;
 use crate::output::diagnostics::{Diagnostics, Reason};
 use crate::output::forces::volume::ForceWeights;
-use crate::scene::{PressureSplit, Scene, TimeSpec, TransferScheme};
+use crate::scene::{PressureSplit, Scene, SurfaceP2g, TimeSpec, TransferScheme};
 use g2p::{FacePair, G2p, G2pInput};
 use p2g::P2g;
 use pressure::solver::{PressureError, PressureSolver};
@@ -73,6 +73,8 @@ pub struct Params {
     pub apic: bool,
     /// Transfer `semi_lagrangian` (P2G from the last step's field at departure points).
     pub semi_lagrangian: bool,
+    /// `surface_p2g: mirrored` (P2G images across the cut-cell surfaces).
+    pub mirrored_surface: bool,
     /// Step control.
     pub time: TimeSpec,
     /// End time, T.
@@ -191,6 +193,7 @@ impl Stepper {
                 split: s.pressure_split,
                 apic: s.transfer == TransferScheme::Apic,
                 semi_lagrangian: s.transfer == TransferScheme::SemiLagrangian,
+                mirrored_surface: s.surface_p2g == SurfaceP2g::Mirrored,
                 time: scene.time,
                 t_end: scene.stop.t_end,
                 u_ref,
@@ -322,8 +325,34 @@ impl Stepper {
             self.semi_lagrangian_p2g(m);
             return None;
         }
-        self.p2g
-            .p2g(&m.grid, &m.parts, &mut self.ws.u_p2g, &mut self.ws.v_p2g)
+        // `surface_p2g: mirrored` under `midpoint`: the images reflect the carried half
+        // impulse (recomputed from the pressure, in `u_base`, free until the viscous step) as
+        // an even part
+        let carried = if self.params.midpoint() && self.params.mirrored_surface {
+            let pr = self.params;
+            impulse::half(
+                &m.grid,
+                &m.p,
+                m.clock.last_dt,
+                pr.rho,
+                pr.force,
+                &mut self.ws.u_base,
+                &mut self.ws.v_base,
+            );
+            Some(FacePair {
+                u: &self.ws.u_base,
+                v: &self.ws.v_base,
+            })
+        } else {
+            None
+        };
+        self.p2g.p2g(
+            &m.grid,
+            &m.parts,
+            carried,
+            &mut self.ws.u_p2g,
+            &mut self.ws.v_p2g,
+        )
     }
 
     /// Transfer `semi_lagrangian`: the field the particles were given at the end of the last

@@ -5,7 +5,13 @@
 //! particles within half a cell of a wall take part with the no-slip value `2 U_wall - u_p`
 //! (measured necessary: without wall particles the prototype diverged,
 //! docs/derivations/prototype-findings.md §2.2); next to a resting solid the image is `-u_p`, next
-//! to an outflow the even image `u_p` (zero gradient). Fixed faces (walls, solid surfaces, inflows)
+//! to an outflow the even image `u_p` (zero gradient). `cut` mode sends no images across cell
+//! edges; with `surface_p2g: mirrored` a particle within one cell (`h = min(dx, dy)`) of a
+//! solid's true surface sends its image mirrored across that surface: at `x_p - 2 d n` (`d` the
+//! signed distance, `n` its gradient), value `2 a(x_p) - u_p` (`a` the carried half impulse
+//! under `midpoint`, which does not vanish on the wall, so it is reflected even; 0 under
+//! `end`), affine part `-C_p R` (`R = I - 2 n n^T`), so the tent average of a particle and its
+//! image has the no-slip value on the tangent line. Fixed faces (walls, solid surfaces, inflows)
 //! take their prescribed normal velocity; inactive faces (in solids) their ghost values. A face
 //! with no particle in its support keeps its previous value and is counted as empty.
 //!
@@ -16,13 +22,16 @@
 
 use crate::grid::{FaceKind, Ghost, MacGrid, Tangential, floor};
 use crate::particles::Particles;
-use crate::scene::Side;
+use crate::scene::{Side, SurfaceP2g};
+use crate::step::g2p::FacePair;
 use rayon::prelude::*;
 
 /// Number of particle blocks (fixed, so sums do not depend on the thread count).
 const BLOCKS: usize = 8;
 /// Ghost nodes on each side of the padded accumulators.
-const PAD: usize = 2;
+/// Three: a surface image lies up to two cells from its particle (`2 d < 2 h`), and its splat
+/// one row beyond that.
+const PAD: usize = 3;
 
 /// The mirror image a particle sends across one cell edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +66,11 @@ pub struct P2gWorkspace {
     acc_v: Vec<[f64; 2]>,
     /// Per cell: the images across its bottom, top (u) and left, right (v) edges.
     images: Vec<[Image; 4]>,
+    /// `surface_p2g: mirrored`: images across the true surface of cut-cell solids.
+    mirrored: bool,
+    /// Per cell (`mirrored`): whether a particle in it can lie within one cell of a solid's
+    /// surface (its centre's distance below `h (1 + sqrt 2 / 2)`), so it may send an image.
+    near_surface: Vec<bool>,
 }
 
 /// A padded node array: `cols` nodes per row plus [`PAD`] ghosts on each side.
@@ -155,6 +169,45 @@ fn image_rules(grid: &MacGrid) -> Vec<[Image; 4]> {
         .collect()
 }
 
+/// `cut` mode: the cells whose particles may lie within `h` of a solid surface.
+fn near_surface(grid: &MacGrid) -> Vec<bool> {
+    let Some(cut) = &grid.cut else {
+        return Vec::new();
+    };
+    let reach = grid.h() + 0.5 * grid.dx.hypot(grid.dy);
+    (0..grid.n_cells())
+        .map(|c| {
+            let (i, j) = (c % grid.nx, c / grid.nx);
+            let centre = [(i as f64 + 0.5) * grid.dx, (j as f64 + 0.5) * grid.dy];
+            cut.distance(centre) < reach
+        })
+        .collect()
+}
+
+/// The image of a particle at `x` (L) across the true surface of the nearest solid, when it
+/// lies within `h` of it: the image position (L) and the reflection `R = I - 2 n n^T`.
+#[inline]
+fn surface_image(
+    cut: &crate::grid::CutGeometry,
+    x: [f64; 2],
+    h: f64,
+) -> Option<([f64; 2], [f64; 4])> {
+    let (d, k) = cut.solids.nearest(x);
+    let k = k?;
+    if !(d > 0.0 && d < h) {
+        return None;
+    }
+    let n = cut.solids.shapes[k].normal(x);
+    let img = [x[0] - 2.0 * d * n[0], x[1] - 2.0 * d * n[1]];
+    let r = [
+        1.0 - 2.0 * n[0] * n[0],
+        -2.0 * n[0] * n[1],
+        -2.0 * n[0] * n[1],
+        1.0 - 2.0 * n[1] * n[1],
+    ];
+    Some((img, r))
+}
+
 /// Add the ghost nodes of a padded array back onto the nodes they wrap to (periodic axes) and
 /// clear them.
 fn fold_periodic(acc: &mut [[f64; 2]], lay: Layout, cols: usize, rows: usize, px: bool, py: bool) {
@@ -187,10 +240,12 @@ fn fold_periodic(acc: &mut [[f64; 2]], lay: Layout, cols: usize, rows: usize, px
 /// (kept on empty faces) and the transferred field on exit. Returns the number of empty faces.
 /// With `affine` (transfer `apic`) each particle sends its affine field `u_p + C_p (x_f - x_p)`;
 /// its images send the mirrored affine field (odd images: the along-surface gradient changes
-/// sign; even images at outflows: the normal gradient does).
+/// sign; even images at outflows: the normal gradient does). `carried`: the half impulse the
+/// particles carry (`midpoint`), the even part of their surface images (`mirrored` only).
 pub fn p2g(
     grid: &MacGrid,
     parts: &Particles,
+    carried: Option<FacePair<'_>>,
     u: &mut [f64],
     v: &mut [f64],
     ws: &mut P2gWorkspace,
@@ -204,6 +259,11 @@ pub fn p2g(
     let p = PAD as isize;
     if ws.images.len() != grid.n_cells() || ws.bands.len() != BLOCKS {
         ws.images = image_rules(grid);
+        ws.near_surface = if ws.mirrored {
+            near_surface(grid)
+        } else {
+            Vec::new()
+        };
         ws.bands = (0..BLOCKS)
             .map(|b| {
                 let rows = (b * rows_per_block).min(ny)..((b + 1) * rows_per_block).min(ny);
@@ -234,6 +294,8 @@ pub fn p2g(
         }
     };
     let images = &ws.images;
+    let near = &ws.near_surface;
+    let h = grid.h();
     ws.bands.par_iter_mut().for_each(|band| {
         band.u.iter_mut().for_each(|x| *x = [0.0; 2]);
         band.v.iter_mut().for_each(|x| *x = [0.0; 2]);
@@ -255,6 +317,35 @@ pub fn p2g(
                 (floor(fx).max(0.0) as usize).min(nx - 1),
                 (floor(fy).max(0.0) as usize).min(ny - 1),
             );
+            if let (Some(cut), true) = (&grid.cut, near.get(cj * nx + ci) == Some(&true)) {
+                if let Some((img, r)) = surface_image(cut, [x, y], h) {
+                    // odd image of a resting solid: -u_p, affine part -C_p R (physical
+                    // units, then index units)
+                    let refl = |g: [f64; 2]| {
+                        [
+                            -(g[0] * r[0] + g[1] * r[2]) * dx,
+                            -(g[0] * r[1] + g[1] * r[3]) * dy,
+                        ]
+                    };
+                    let (cu, cv) = if affine {
+                        let c = parts.c[q];
+                        (refl([c[0], c[1]]), refl([c[2], c[3]]))
+                    } else {
+                        ([0.0; 2], [0.0; 2])
+                    };
+                    // the carried half impulse a is even: 2 a(x_p) - u_p
+                    let (au, av) = match carried {
+                        Some(a) => (
+                            2.0 * grid.sample_u(a.u, x, y, Ghost::Copy),
+                            2.0 * grid.sample_v(a.v, x, y, Ghost::Copy),
+                        ),
+                        _ => (0.0, 0.0),
+                    };
+                    let (gx, gy) = (img[0] / dx, img[1] / dy);
+                    splat::<false>(&mut band.u, lu, row0, gx, gy - 0.5, au - pu, cu);
+                    splat::<true>(&mut band.v, lv, row0, gx - 0.5, gy, av - pv, cv);
+                }
+            }
             let rules = images[cj * nx + ci];
             if rules == [Image::None; 4] {
                 continue;
@@ -345,7 +436,7 @@ pub fn p2g(
     eu + ev
 }
 
-/// The `kernel` scheme (the default) with its reused buffers; `affine` under transfer `apic`.
+/// The `kernel` scheme (the default) with its reused buffers.
 #[derive(Debug, Default)]
 pub struct Kernel {
     ws: P2gWorkspace,
@@ -353,10 +444,14 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// The scheme; `affine`: particles send their affine field (transfer `apic`).
-    pub fn new(affine: bool) -> Kernel {
+    /// The scheme; `affine`: particles send their affine field (transfer `apic`); `surface`:
+    /// whether they send images across cut-cell surfaces.
+    pub fn new(affine: bool, surface: SurfaceP2g) -> Kernel {
         Kernel {
-            ws: P2gWorkspace::default(),
+            ws: P2gWorkspace {
+                mirrored: surface == SurfaceP2g::Mirrored,
+                ..P2gWorkspace::default()
+            },
             affine,
         }
     }
@@ -371,10 +466,11 @@ impl super::P2g for Kernel {
         &mut self,
         grid: &MacGrid,
         parts: &Particles,
+        carried: Option<FacePair<'_>>,
         u: &mut [f64],
         v: &mut [f64],
     ) -> Option<super::P2gInfo> {
-        p2g(grid, parts, u, v, &mut self.ws, self.affine);
+        p2g(grid, parts, carried, u, v, &mut self.ws, self.affine);
         None
     }
 }
@@ -437,6 +533,7 @@ mod tests {
         p2g(
             g,
             parts,
+            None,
             &mut u2,
             &mut v2,
             &mut P2gWorkspace::default(),
@@ -512,5 +609,71 @@ mod tests {
             .chain(v2.iter().zip(&v))
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(m < 1e-12, "{m}");
+    }
+
+    #[test]
+    fn mirrored_images_keep_a_linear_field_exact_at_an_oblique_cut_wall() {
+        // the cut wall x + y = 0.7 (a triangle), the field u = 2 d, v = -3 d with d the
+        // distance to it: zero on the wall, linear, so a particle's affine field and its image
+        // -u(R x) are the same field and every face near the wall must come back exact; a wrong
+        // reflection (position, value or -C R) would not
+        let text = r#"{"grid": {"nx": 16, "ny": 16}, "solids_method": "cut",
+            "solids": [{"shape": "polygon", "vertices": [[0, 0], [0.7, 0], [0, 0.7]]}],
+            "schemes": {"surface_p2g": "mirrored"}}"#;
+        let scene = Scene::from_json(text).unwrap();
+        let g = MacGrid::from_scene(&scene).unwrap();
+        let r2 = std::f64::consts::SQRT_2;
+        let d = |x: f64, y: f64| (x + y - 0.7) / r2;
+        let h = g.dx;
+        let mut parts = Particles::default();
+        let mut cloud_parts = cloud(4000, [2.0 * h, 2.0 * h, 1.0 - 2.0 * h, 1.0 - 2.0 * h], 3);
+        cloud_parts.sort_by_cell(&g);
+        for q in 0..cloud_parts.x.len() {
+            let (x, y) = (cloud_parts.x[q], cloud_parts.y[q]);
+            if d(x, y) > 0.0 {
+                parts.push(x, y, 2.0 * d(x, y), -3.0 * d(x, y));
+            }
+        }
+        let grad = [2.0 / r2, 2.0 / r2, -3.0 / r2, -3.0 / r2];
+        parts.c.iter_mut().for_each(|c| *c = grad);
+        parts.sort_by_cell(&g);
+        let near = |(x, y): (f64, f64)| {
+            d(x, y).abs() < 1.5 * h && x.min(y) > 3.0 * h && x.max(y) < 1.0 - 3.0 * h
+        };
+        // max error against (a d, b d + c) over the active faces near the wall
+        let run = |parts: &Particles, surface: SurfaceP2g, [a, b, c]: [f64; 3]| {
+            let (mut u, mut v) = (vec![0.0; g.n_u()], vec![0.0; g.n_v()]);
+            let mut k = Kernel::new(true, surface);
+            p2g(&g, parts, None, &mut u, &mut v, &mut k.ws, true);
+            let (mut err, mut n) = (0.0f64, 0);
+            for (kf, &val) in u.iter().enumerate() {
+                let p = g.u_position(kf);
+                if g.u_kind[kf] == FaceKind::Active && near((p[0], p[1])) {
+                    err = err.max((val - a * d(p[0], p[1])).abs());
+                    n += 1;
+                }
+            }
+            for (kf, &val) in v.iter().enumerate() {
+                let p = g.v_position(kf);
+                if g.v_kind[kf] == FaceKind::Active && near((p[0], p[1])) {
+                    err = err.max((val - b * d(p[0], p[1]) - c).abs());
+                    n += 1;
+                }
+            }
+            (err, n)
+        };
+        let (err, n) = run(&parts, SurfaceP2g::Mirrored, [2.0, -3.0, 0.0]);
+        assert!(n > 20, "{n} faces");
+        assert!(err < 1e-12, "mirrored: {err}");
+        let (e1, _) = run(&parts, SurfaceP2g::OneSided, [2.0, -3.0, 0.0]);
+        assert!(e1 < 1e-12, "one-sided: {e1}");
+        // the images take part: a uniform v = 1 (not zero on the wall) comes back exact from
+        // the particles alone, and pulled towards 0 at the wall with the images
+        parts.v.iter_mut().for_each(|v| *v = 1.0);
+        parts.u.iter_mut().for_each(|u| *u = 0.0);
+        parts.c.iter_mut().for_each(|c| *c = [0.0; 4]);
+        let (e2, _) = run(&parts, SurfaceP2g::OneSided, [0.0, 0.0, 1.0]);
+        let (e3, _) = run(&parts, SurfaceP2g::Mirrored, [0.0, 0.0, 1.0]);
+        assert!(e2 < 1e-12 && e3 > 0.5, "one-sided {e2}, mirrored {e3}");
     }
 }

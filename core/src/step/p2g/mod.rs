@@ -25,11 +25,13 @@ pub trait P2g: std::fmt::Debug + Send {
     fn scheme(&self) -> P2gScheme;
     /// Transfer `parts` to the faces: `u`, `v` (L/T) hold the previous field on entry (kept on
     /// empty faces) and the transferred field on exit. `None` for schemes without a fallback
-    /// rule.
+    /// rule. `carried`: the half impulse the particles carry (`midpoint` split), which the
+    /// `kernel` scheme's surface images (`cut` mode) reflect as an even part.
     fn p2g(
         &mut self,
         grid: &MacGrid,
         parts: &Particles,
+        carried: Option<crate::step::g2p::FacePair<'_>>,
         u: &mut [f64],
         v: &mut [f64],
     ) -> Option<P2gInfo>;
@@ -51,7 +53,12 @@ pub const ALL: [Entry; 2] = [
     Entry {
         name: "kernel",
         scheme: P2gScheme::Kernel,
-        make: |s| Box::new(kernel::Kernel::new(s.transfer == TransferScheme::Apic)),
+        make: |s| {
+            Box::new(kernel::Kernel::new(
+                s.transfer == TransferScheme::Apic,
+                s.surface_p2g,
+            ))
+        },
     },
     Entry {
         name: "rbf_mq",
@@ -94,7 +101,7 @@ mod tests {
             let mut scheme = resolve(&s.schemes);
             assert_eq!(scheme.scheme(), e.scheme);
             let (mut u, mut v) = (vec![9.0; g.n_u()], vec![9.0; g.n_v()]);
-            scheme.p2g(&g, &p, &mut u, &mut v);
+            scheme.p2g(&g, &p, None, &mut u, &mut v);
             for j in 2..g.ny - 2 {
                 for i in 2..g.nux - 2 {
                     let x = u[j * g.nux + i];

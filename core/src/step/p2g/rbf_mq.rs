@@ -249,6 +249,7 @@ impl super::P2g for RbfMq {
         &mut self,
         grid: &MacGrid,
         parts: &Particles,
+        _carried: Option<crate::step::g2p::FacePair<'_>>,
         u: &mut [f64],
         v: &mut [f64],
     ) -> Option<super::P2gInfo> {
