@@ -79,7 +79,10 @@ fn pinned_10_per_d(
         "{method} {viscous:?}: {} steps, {} periods, {:?}",
         r.steps,
         m["periods"],
-        ["strouhal", "cd_max", "cd_min", "cl_max", "cl_min", "delta_p"].map(|k| m[k])
+        [
+            "strouhal", "cd_max", "cd_min", "cl_max", "cl_min", "delta_p"
+        ]
+        .map(|k| m[k])
     );
     assert_eq!(r.steps, steps);
     assert_eq!(m["periods"], periods);

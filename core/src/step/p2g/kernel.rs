@@ -317,34 +317,34 @@ pub fn p2g(
                 (floor(fx).max(0.0) as usize).min(nx - 1),
                 (floor(fy).max(0.0) as usize).min(ny - 1),
             );
-            if let (Some(cut), true) = (&grid.cut, near.get(cj * nx + ci) == Some(&true)) {
-                if let Some((img, r)) = surface_image(cut, [x, y], h) {
-                    // odd image of a resting solid: -u_p, affine part -C_p R (physical
-                    // units, then index units)
-                    let refl = |g: [f64; 2]| {
-                        [
-                            -(g[0] * r[0] + g[1] * r[2]) * dx,
-                            -(g[0] * r[1] + g[1] * r[3]) * dy,
-                        ]
-                    };
-                    let (cu, cv) = if affine {
-                        let c = parts.c[q];
-                        (refl([c[0], c[1]]), refl([c[2], c[3]]))
-                    } else {
-                        ([0.0; 2], [0.0; 2])
-                    };
-                    // the carried half impulse a is even: 2 a(x_p) - u_p
-                    let (au, av) = match carried {
-                        Some(a) => (
-                            2.0 * grid.sample_u(a.u, x, y, Ghost::Copy),
-                            2.0 * grid.sample_v(a.v, x, y, Ghost::Copy),
-                        ),
-                        _ => (0.0, 0.0),
-                    };
-                    let (gx, gy) = (img[0] / dx, img[1] / dy);
-                    splat::<false>(&mut band.u, lu, row0, gx, gy - 0.5, au - pu, cu);
-                    splat::<true>(&mut band.v, lv, row0, gx - 0.5, gy, av - pv, cv);
-                }
+            if let (Some(cut), true) = (&grid.cut, near.get(cj * nx + ci) == Some(&true))
+                && let Some((img, r)) = surface_image(cut, [x, y], h)
+            {
+                // odd image of a resting solid: -u_p, affine part -C_p R (physical
+                // units, then index units)
+                let refl = |g: [f64; 2]| {
+                    [
+                        -(g[0] * r[0] + g[1] * r[2]) * dx,
+                        -(g[0] * r[1] + g[1] * r[3]) * dy,
+                    ]
+                };
+                let (cu, cv) = if affine {
+                    let c = parts.c[q];
+                    (refl([c[0], c[1]]), refl([c[2], c[3]]))
+                } else {
+                    ([0.0; 2], [0.0; 2])
+                };
+                // the carried half impulse a is even: 2 a(x_p) - u_p
+                let (au, av) = match carried {
+                    Some(a) => (
+                        2.0 * grid.sample_u(a.u, x, y, Ghost::Copy),
+                        2.0 * grid.sample_v(a.v, x, y, Ghost::Copy),
+                    ),
+                    _ => (0.0, 0.0),
+                };
+                let (gx, gy) = (img[0] / dx, img[1] / dy);
+                splat::<false>(&mut band.u, lu, row0, gx, gy - 0.5, au - pu, cu);
+                splat::<true>(&mut band.v, lv, row0, gx - 0.5, gy, av - pv, cv);
             }
             let rules = images[cj * nx + ci];
             if rules == [Image::None; 4] {
