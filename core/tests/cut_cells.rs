@@ -10,7 +10,7 @@ use mlemp_core::output::fields::FieldKind;
 use mlemp_core::output::points::sample_near_solids;
 use mlemp_core::particles::SplitMix64;
 use mlemp_core::pressure::PressureSolver;
-use mlemp_core::scene::{Boundary, PressureSplit, Solid, SolidsMethod, SurfaceP2g};
+use mlemp_core::scene::{PressureSplit, Solid, SolidsMethod, SurfaceP2g};
 use mlemp_core::{Simulation, Status};
 
 /// The DFG 2D-1 channel at `per_d` cells per D, cut cells.
@@ -431,24 +431,11 @@ fn particle_volume_over_10_flow_throughs_is_pinned() {
 /// u against the exact profile `4 (y - y0)(y0 + 1 - y)` (u_max 1) over the cells within 1.5 h
 /// of a wall.
 fn near_wall_profile_error(n: usize, split: PressureSplit, surface: SurfaceP2g) -> f64 {
-    let mut s = mlemp_core::Scene::default();
+    let mut s = support::cut_body_force_channel(n);
     let h = 1.0 / n as f64;
-    let y0 = 1.63 * h;
-    s.domain.height = 1.0 + 4.0 * h;
-    s.grid.nx = 16;
-    s.grid.ny = n + 4;
-    s.boundaries.left = Boundary::Periodic;
-    s.boundaries.right = Boundary::Periodic;
-    s.solids = vec![
-        Solid::rectangle(0.0, 0.0, 1.0, y0),
-        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
-    ];
-    s.solids_method = SolidsMethod::Cut;
+    let y0 = support::CUT_CHANNEL_Y0 * h;
     s.schemes.pressure_split = split;
     s.schemes.surface_p2g = surface;
-    s.fluid.viscosity = 1.0;
-    s.body_force = [8.0, 0.0];
-    s.stop.t_end = 1.0;
     assert!(s.validate().is_empty(), "{:?}", s.validate());
     let mut sim = Simulation::new(&s).expect("setup");
     let r = sim.run(&mut support::Records::default());

@@ -5,34 +5,14 @@
 //! integral meets the balance to the steady residual; in `cut` mode the volume form does).
 
 use mlemp_core::output::forces::{forces, volume};
-use mlemp_core::scene::{Boundary, Forces, PressureSplit, Solid, SolidsMethod};
+use mlemp_core::scene::{PressureSplit, SolidsMethod};
 use mlemp_core::{Scene, Simulation};
 
 mod support;
 
 /// The channel with `n` fluid rows (two solid rows per block), to steady state.
 fn channel(n: usize) -> Scene {
-    let mut s = Scene::default();
-    let h = 1.0 / n as f64;
-    s.domain.height = 1.0 + 4.0 * h;
-    s.grid.nx = 16;
-    s.grid.ny = n + 4;
-    s.boundaries.left = Boundary::Periodic;
-    s.boundaries.right = Boundary::Periodic;
-    s.solids = vec![
-        Solid::rectangle(0.0, 0.0, 1.0, 2.0 * h),
-        Solid::rectangle(0.0, 1.0 + 2.0 * h, 1.0, 1.0 + 4.0 * h),
-    ];
-    s.fluid.viscosity = 1.0;
-    s.body_force = [8.0, 0.0]; // u_max = f H^2 / (8 nu) = 1
-    s.stop.t_end = 1.0;
-    s.output.every = 10;
-    s.output.forces = Some(Forces {
-        length: 1.0,
-        velocity: 1.0,
-    });
-    s.output.reference = Some(mlemp_core::scene::Reference::Poiseuille);
-    s
+    support::body_force_channel(n)
 }
 
 /// Relative error of the summed drag against `rho f A`, and the run's metrics.
@@ -139,14 +119,7 @@ fn wall_forces_balance_the_body_force_in_a_blocked_channel() {
 /// The channel in `cut` mode with walls off the grid lines: fluid between y = 1.63 h and
 /// 1.63 h + 1 (the blocks cut the rows next to them at 0.63 and 0.37), split `end`.
 fn cut_channel(n: usize) -> Scene {
-    let mut s = channel(n);
-    let h = 1.0 / n as f64;
-    let y0 = 1.63 * h;
-    s.solids = vec![
-        Solid::rectangle(0.0, 0.0, 1.0, y0),
-        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
-    ];
-    s.solids_method = SolidsMethod::Cut;
+    let mut s = support::cut_body_force_channel(n);
     s.schemes.pressure_split = PressureSplit::End;
     s
 }

@@ -6,7 +6,9 @@
 //! Not every file uses every helper, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
-use mlemp_core::scene::{Boundary, PressureSplit, TransferScheme, Vortex, apply_override};
+use mlemp_core::scene::{
+    Boundary, Forces, PressureSplit, Solid, SolidsMethod, TransferScheme, Vortex, apply_override,
+};
 use mlemp_core::{Diagnostics, Monitor, RunResult, Scene, Simulation, Status};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -32,6 +34,51 @@ pub fn case_value(name: &str, overrides: &[&str]) -> Value {
 /// The shipped case `cases/{name}.json` with overrides, parsed and validated.
 pub fn case(name: &str, overrides: &[&str]) -> Scene {
     Scene::from_value(&case_value(name, overrides)).unwrap_or_else(|e| panic!("{name}: {e:?}"))
+}
+
+/// A body-force channel (`f = 8`, `nu = 1`, so the exact profile's u_max is 1) periodic in x
+/// with `n` fluid rows between two solid blocks two rows thick, to t = 1 (steady), with the
+/// forces (length and velocity 1) and the Poiseuille metrics on.
+pub fn body_force_channel(n: usize) -> Scene {
+    let mut s = Scene::default();
+    let h = 1.0 / n as f64;
+    s.domain.height = 1.0 + 4.0 * h;
+    s.grid.nx = 16;
+    s.grid.ny = n + 4;
+    s.boundaries.left = Boundary::Periodic;
+    s.boundaries.right = Boundary::Periodic;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, 2.0 * h),
+        Solid::rectangle(0.0, 1.0 + 2.0 * h, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.fluid.viscosity = 1.0;
+    s.body_force = [8.0, 0.0]; // u_max = f H^2 / (8 nu) = 1
+    s.stop.t_end = 1.0;
+    s.output.every = 10;
+    s.output.forces = Some(Forces {
+        length: 1.0,
+        velocity: 1.0,
+    });
+    s.output.reference = Some(mlemp_core::scene::Reference::Poiseuille);
+    s
+}
+
+/// Lower wall of [`cut_body_force_channel`], in cells: the fluid lies between `y0 = 1.63 h`
+/// and `y0 + 1`.
+pub const CUT_CHANNEL_Y0: f64 = 1.63;
+
+/// [`body_force_channel`] in `cut` mode with its walls off the grid lines: fluid between
+/// y0 = 1.63 h and y0 + 1 (the blocks cut the rows next to them at 0.63 and 0.37).
+pub fn cut_body_force_channel(n: usize) -> Scene {
+    let mut s = body_force_channel(n);
+    let h = 1.0 / n as f64;
+    let y0 = CUT_CHANNEL_Y0 * h;
+    s.solids = vec![
+        Solid::rectangle(0.0, 0.0, 1.0, y0),
+        Solid::rectangle(0.0, y0 + 1.0, 1.0, 1.0 + 4.0 * h),
+    ];
+    s.solids_method = SolidsMethod::Cut;
+    s
 }
 
 /// The default scene as a lid-driven cavity on `n x n` (lid speed 1) to `t_end`.
