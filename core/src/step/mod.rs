@@ -89,6 +89,12 @@ impl Params {
     fn midpoint(&self) -> bool {
         self.split == PressureSplit::Midpoint
     }
+
+    /// The half impulse `dt (f - grad p / rho) / 2` the particles carry under `midpoint`
+    /// ([`impulse::half`]) into `u`, `v`.
+    fn half_impulse(&self, grid: &MacGrid, p: &[f64], dt: f64, u: &mut [f64], v: &mut [f64]) {
+        impulse::half(grid, p, dt, self.rho, self.force, u, v);
+    }
 }
 
 /// Reused per-step buffers.
@@ -328,16 +334,15 @@ impl Stepper {
         // `surface_p2g: mirrored` under `midpoint`: the images reflect the carried half
         // impulse (recomputed from the pressure, in `u_base`, free until the viscous step) as
         // an even part
-        let carried = if self.params.midpoint() && self.params.mirrored_surface {
-            let pr = self.params;
-            impulse::half(
+        let pr = self.params;
+        let carried = if pr.midpoint() && pr.mirrored_surface {
+            let ws = &mut self.ws;
+            pr.half_impulse(
                 &m.grid,
                 &m.p,
                 m.clock.last_dt,
-                pr.rho,
-                pr.force,
-                &mut self.ws.u_base,
-                &mut self.ws.v_base,
+                &mut ws.u_base,
+                &mut ws.v_base,
             );
             Some(FacePair {
                 u: &self.ws.u_base,
@@ -364,15 +369,7 @@ impl Stepper {
         let dt = m.clock.last_dt;
         let ws = &mut self.ws;
         if pr.midpoint() {
-            impulse::half(
-                &m.grid,
-                &m.p,
-                dt,
-                pr.rho,
-                pr.force,
-                &mut ws.u_base,
-                &mut ws.v_base,
-            );
+            pr.half_impulse(&m.grid, &m.p, dt, &mut ws.u_base, &mut ws.v_base);
         } else {
             ws.u_base.fill(0.0);
             ws.v_base.fill(0.0);
@@ -524,15 +521,7 @@ impl Stepper {
         }
         m.grid.fill_ghosts(&mut ws.du, &mut ws.dv, Ghost::Copy);
         if pr.midpoint() {
-            impulse::half(
-                &m.grid,
-                &m.p,
-                dt,
-                pr.rho,
-                pr.force,
-                &mut ws.u_pre,
-                &mut ws.v_pre,
-            );
+            pr.half_impulse(&m.grid, &m.p, dt, &mut ws.u_pre, &mut ws.v_pre);
         }
         let input = G2pInput {
             new: FacePair {
